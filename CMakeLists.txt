@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.25)
+project(posebridge VERSION 0.1.0 LANGUAGES CXX)
+
+# posebridge: tangible puppets and multitouch screens as input for 3D pose
+# annotation. One library per top-level folder; dependencies point one way:
+#   core <- protocols <- devices <- simulators <- cli
+# See ../shared/DESIGN.md (architecture) and README.md (quick start).
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(PbOptions)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(pugixml REQUIRED)
+find_package(tl-expected REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+
+if(PB_WITH_HIDAPI)
+  pkg_check_modules(HIDAPI IMPORTED_TARGET hidapi-hidraw)
+  if(NOT HIDAPI_FOUND)
+    message(STATUS "hidapi-hidraw not found: the hid: backend is disabled")
+    set(PB_WITH_HIDAPI OFF)
+  endif()
+endif()
+
+add_subdirectory(core)
+add_subdirectory(protocols)
+add_subdirectory(devices)
+add_subdirectory(simulators)
+add_subdirectory(cli)
+
+if(PB_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

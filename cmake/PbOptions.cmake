@@ -1,0 +1,23 @@
+# Build options and the warning/sanitizer policy shared by every target.
+
+option(PB_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(PB_WITH_HIDAPI "Build the hidapi (hidraw) puppet backend" ON)
+option(PB_WERROR "Treat warnings as errors" ON)
+option(PB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+# pb_target_defaults(TARGET): warnings (as errors), include root, sanitizers.
+function(pb_target_defaults target)
+  target_compile_options(${target} PRIVATE
+    -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion
+    -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Woverloaded-virtual
+    -Wnull-dereference -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
+  if(PB_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+if(PB_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
+endif()

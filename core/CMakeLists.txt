@@ -1,0 +1,14 @@
+# pb_core: maths, skeletons, kinematics, animation and file formats.
+# Standard library, Eigen, pugixml and tl::expected only: no OS, devices or GL.
+add_library(pb_core
+  result.cc
+  io/file.cc
+  math/quat.cc
+  skeleton/skeleton.cc
+  skeleton/default_humanoid.cc
+  kinematics/forward_kinematics.cc
+  animation/key_pose_track.cc
+)
+target_include_directories(pb_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(pb_core PUBLIC Eigen3::Eigen tl::expected PRIVATE pugixml::pugixml)
+pb_target_defaults(pb_core)

@@ -1,0 +1,5 @@
+pb_add_test(quat_test SOURCES math/quat_test.cc LIBS pb_core)
+pb_add_test(skeleton_test SOURCES skeleton/skeleton_test.cc LIBS pb_core)
+pb_add_test(forward_kinematics_test SOURCES kinematics/forward_kinematics_test.cc LIBS pb_core)
+pb_add_test(key_pose_track_test SOURCES animation/key_pose_track_test.cc LIBS pb_core)
+pb_add_test(file_test SOURCES io/file_test.cc LIBS pb_core)
