@@ -1,0 +1,129 @@
+// protocols/hid/report_descriptor.h: HID report descriptors -> report fields.
+//
+// ParseReportDescriptor walks the short-item grammar of the HID 1.11 spec
+// (§6.2.2): main items (Input, Output, Feature, Collection, End Collection),
+// global items (with Push/Pop) and local items (Usage, Usage Minimum/Maximum,
+// String Index). Each Input/Output/Feature main item becomes one HidField
+// with its bit offset inside its report, so a report decoder extracts values
+// with ExtractField() and converts them with ToPhysical(). Long items are
+// skipped and noted.
+//
+// Pure functions of their input; no OS calls. Thread safety: values only.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/result.h"
+
+namespace pb {
+
+enum class HidReportType : uint8_t { kInput, kOutput, kFeature };
+
+// Extended usage: usage page in the high 16 bits, usage ID in the low 16.
+constexpr uint32_t HidUsage(uint16_t page, uint16_t id) {
+  return (static_cast<uint32_t>(page) << 16) | id;
+}
+
+// HID usage pages and usages this project names.
+namespace hid {
+inline constexpr uint16_t kPageGenericDesktop = 0x01;
+inline constexpr uint16_t kPageButton = 0x09;
+inline constexpr uint16_t kPageDigitizer = 0x0D;
+inline constexpr uint16_t kUsageRx = 0x33;
+inline constexpr uint16_t kUsageRy = 0x34;
+inline constexpr uint16_t kUsageRz = 0x35;
+// Collection types (HID 1.11 §6.2.2.6).
+inline constexpr uint8_t kCollectionPhysical = 0x00;
+inline constexpr uint8_t kCollectionApplication = 0x01;
+inline constexpr uint8_t kCollectionLogical = 0x02;
+// Main item data bits (HID 1.11 §6.2.2.5).
+inline constexpr uint32_t kFlagConstant = 1u << 0;
+inline constexpr uint32_t kFlagVariable = 1u << 1;
+inline constexpr uint32_t kFlagRelative = 1u << 2;
+// Unit systems: the low nibble of a Unit item (HID 1.11 §6.2.2.7).
+inline constexpr uint32_t kUnitSystemSiRotation = 0x2;       // radians
+inline constexpr uint32_t kUnitSystemEnglishRotation = 0x4;  // degrees
+}  // namespace hid
+
+struct HidCollection {
+  uint8_t type = 0;      // hid::kCollection*
+  uint32_t usage = 0;    // extended usage, 0 if none was given
+  int parent = -1;       // index into ReportDescriptor::collections, -1 at top
+};
+
+// One Input, Output or Feature main item: `count` values of `bit_size` bits.
+struct HidField {
+  HidReportType type = HidReportType::kInput;
+  uint8_t report_id = 0;     // 0 when the descriptor declares no report IDs
+  uint32_t bit_offset = 0;   // from the first byte after the report ID
+  uint32_t bit_size = 0;
+  uint32_t count = 0;
+  uint32_t flags = 0;        // main item data (hid::kFlag*)
+  // Variable fields: one usage per value (the last local usage repeats, as
+  // the spec says). Array fields: the usages that the values select from.
+  std::vector<uint32_t> usages;
+  int32_t logical_min = 0, logical_max = 0;
+  int32_t physical_min = 0, physical_max = 0;
+  uint32_t unit = 0;
+  int unit_exponent = 0;
+  uint32_t string_index = 0;  // the String Index local item, 0 if none
+  int collection = -1;        // innermost enclosing collection, -1 if none
+
+  bool is_constant() const { return (flags & hid::kFlagConstant) != 0; }
+  bool is_variable() const { return (flags & hid::kFlagVariable) != 0; }
+  // Values are two's complement when the logical minimum is negative.
+  bool is_signed() const { return logical_min < 0; }
+};
+
+struct HidReportInfo {
+  HidReportType type = HidReportType::kInput;
+  uint8_t report_id = 0;
+  uint32_t size_bits = 0;  // payload, without the report ID byte
+
+  // Bytes on the wire, with the report ID byte when the device uses IDs.
+  size_t wire_size(bool uses_report_ids) const {
+    return (size_bits + 7) / 8 + (uses_report_ids ? 1 : 0);
+  }
+};
+
+struct ReportDescriptor {
+  std::vector<HidField> fields;
+  std::vector<HidCollection> collections;
+  std::vector<HidReportInfo> reports;
+  bool uses_report_ids = false;
+  std::vector<std::string> notes;  // e.g. long items that were skipped
+
+  const HidReportInfo* FindReport(HidReportType type, uint8_t report_id) const;
+};
+
+// Parses `bytes`. Fails with kParse (byte_offset set) on a truncated item, an
+// End Collection or Pop without a match, a Report ID of 0, a report size over
+// 32 bits or an unterminated collection.
+Result<ReportDescriptor> ParseReportDescriptor(std::span<const uint8_t> bytes);
+
+// Raw value `index` of `field` in `payload` (the report without its ID
+// byte), sign-extended when the field is signed. nullopt when the payload is
+// too short.
+std::optional<int32_t> ExtractField(const HidField& field,
+                                    std::span<const uint8_t> payload,
+                                    uint32_t index = 0);
+
+// Writes `value` as value `index` of `field` into `payload` (the inverse of
+// ExtractField, for device-side encoders). Returns false when it does not fit.
+bool InsertField(const HidField& field, std::span<uint8_t> payload,
+                 uint32_t index, int32_t value);
+
+// Logical -> physical value with the unit exponent applied (HID 1.11
+// §6.2.2.7). A field without a physical range (both 0) uses the logical one.
+double ToPhysical(const HidField& field, int32_t logical);
+
+// Converts a physical value of a rotation field to radians: SI rotation
+// (radians) or English rotation (degrees) with a rotation exponent of 1.
+// nullopt for any other unit.
+std::optional<double> RotationToRadians(uint32_t unit, double physical);
+
+}  // namespace pb

@@ -1,0 +1,72 @@
+// protocols/puppet/puppet_decoder.h: puppet input reports -> joint angles.
+//
+// The host side of the puppet HID profile (puppet_profile.h). Feed every
+// input report, report ID first, in arrival order. The decoder learns joint
+// names and parents from directory reports, assembles the parts of a frame
+// that share a frame counter, and returns each complete frame as per-DOF
+// angles in radians, in PuppetLayout::dofs order.
+//
+// It never yields a frame from a corrupt or incomplete report: such reports
+// are counted in stats() and reported as errors, and decoding goes on with
+// the next report. It never reads a clock and does no I/O.
+// Thread safety: one thread at a time.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "core/result.h"
+#include "protocols/hid/report_descriptor.h"
+#include "protocols/puppet/puppet_profile.h"
+
+namespace pb {
+
+struct PuppetFrame {
+  uint16_t frame_counter = 0;
+  uint32_t buttons = 0;                  // bit i = Button i+1 held
+  std::vector<double> dof_angles_rad;    // one per PuppetLayout::dofs
+};
+
+struct PuppetDecoderStats {
+  uint64_t reports = 0;             // every report fed
+  uint64_t frames = 0;              // complete frames returned
+  uint64_t directory_reports = 0;
+  uint64_t unknown_reports = 0;     // report IDs the layout does not have
+  uint64_t malformed_reports = 0;   // wrong length, bad directory page
+  uint64_t out_of_range = 0;        // a value outside its logical range
+  uint64_t incomplete_frames = 0;   // parts missing when a new frame began
+  uint64_t before_directory = 0;    // frames dropped: joint names unknown yet
+};
+
+class PuppetDecoder {
+ public:
+  // Parses `report_descriptor`; fails as PuppetLayoutFromDescriptor does.
+  static Result<PuppetDecoder> Create(std::span<const uint8_t> report_descriptor);
+
+  // Decodes one input report. Returns a frame when this report completes
+  // one, nullopt when more parts (or the directory) are needed, and an error
+  // (kCorrupt) for a report that cannot be used.
+  Result<std::optional<PuppetFrame>> Feed(std::span<const uint8_t> report);
+
+  const PuppetLayout& layout() const { return layout_; }
+  // True once every joint has a name from the directory.
+  bool directory_complete() const { return directory_complete_; }
+  const PuppetDecoderStats& stats() const { return stats_; }
+
+ private:
+  explicit PuppetDecoder(PuppetLayout layout);
+  Result<std::optional<PuppetFrame>> FeedDirectory(std::span<const uint8_t> report);
+
+  PuppetLayout layout_;
+  bool directory_complete_ = false;
+  std::vector<bool> directory_pages_;
+  PuppetDecoderStats stats_;
+  // Frame being assembled.
+  std::optional<uint16_t> pending_counter_;
+  std::vector<bool> parts_seen_;
+  PuppetFrame pending_;
+};
+
+}  // namespace pb

@@ -1,0 +1,142 @@
+// protocols/puppet/puppet_profile.h: the posebridge puppet HID profile, v1.
+//
+// A puppet is a skeleton with an angle sensor on each degree of freedom. It
+// describes itself over HID: from its report descriptor and its joint
+// directory report alone, a host learns every joint's name and parent, the
+// axis of each DOF, its unit and range (HID Unit, Unit Exponent and Physical
+// Minimum/Maximum). The full specification, with annotated descriptor
+// bytes, is docs/protocols/puppet-hid.md. In short:
+//
+//   Application collection, usage page 0xFF50 (posebridge), usage 0x01
+//   Pose reports, IDs 0x01..0x0F: one frame split over as many reports as
+//     needed to keep each within a 64-byte full-speed packet. Every part
+//     starts with the 16-bit frame counter (usage 0x02); part 1 carries the
+//     buttons (Button page: 1 capture key pose, 2 undo, 3 previous frame,
+//     4 next frame). Each joint is a Logical collection (usage 0x10) of
+//     rotation fields (Generic Desktop Rx, Ry, Rz = about the joint's local
+//     X, Y, Z), applied in descriptor order (intrinsic).
+//   Joint directory, ID 0x20, 63 bytes, both an Input report (sent after
+//     connect and whenever the topology changes) and a Feature report (for
+//     GET_FEATURE): page, page count, then entries
+//     [ordinal][parent ordinal or 0xFF][name length][name, UTF-8].
+//
+// This header has both sides: PuppetSpec + BuildPuppetDescriptor + encoders
+// (the device side, used by the virtual puppet) and PuppetLayout (what a host
+// learns from a parsed descriptor). Pure functions; no OS calls.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/result.h"
+#include "protocols/hid/report_descriptor.h"
+
+namespace pb {
+
+namespace puppet {
+inline constexpr uint16_t kUsagePage = 0xFF50;
+inline constexpr uint16_t kUsagePuppet = 0x01;
+inline constexpr uint16_t kUsageFrameCounter = 0x02;
+inline constexpr uint16_t kUsageJoint = 0x10;
+inline constexpr uint16_t kUsageDirectory = 0x20;
+inline constexpr uint8_t kFirstPoseReportId = 0x01;
+inline constexpr uint8_t kMaxPoseReports = 15;
+inline constexpr uint8_t kDirectoryReportId = 0x20;
+inline constexpr size_t kReportPayloadBytes = 63;  // 64-byte packet minus ID
+inline constexpr uint8_t kNoParent = 0xFF;
+// Button bits (bit i = Button usage i + 1).
+inline constexpr uint32_t kButtonCapture = 1u << 0;
+inline constexpr uint32_t kButtonUndo = 1u << 1;
+inline constexpr uint32_t kButtonPreviousFrame = 1u << 2;
+inline constexpr uint32_t kButtonNextFrame = 1u << 3;
+inline constexpr int kNumButtons = 4;
+}  // namespace puppet
+
+enum class DofAxis : uint8_t { kX, kY, kZ };
+
+// ---- Device side -----------------------------------------------------------
+
+struct PuppetDofSpec {
+  DofAxis axis = DofAxis::kX;
+  // The sensor's range, whole degrees (sent as centidegrees).
+  int min_deg = -180;
+  int max_deg = 180;
+};
+
+struct PuppetJointSpec {
+  std::string name;     // at most 60 bytes of UTF-8
+  int parent = -1;      // index into PuppetSpec::joints, before this joint
+  std::vector<PuppetDofSpec> dofs;
+};
+
+struct PuppetSpec {
+  std::string product = "posebridge virtual puppet";
+  uint16_t vendor_id = 0x1209;   // pid.codes open-source vendor ID
+  uint16_t product_id = 0x0001;  // pid.codes test PID
+  std::string serial = "VP-0001";
+  // Bits per DOF value: 8..32. 32 gives 1.5e-9 rad steps over 360 degrees.
+  int bits_per_dof = 32;
+  std::vector<PuppetJointSpec> joints;
+};
+
+// A puppet with the joints of the default humanoid (core/skeleton/
+// default_humanoid.h): 3-DOF ball joints and 1-DOF elbows and knees.
+PuppetSpec DefaultPuppetSpec();
+
+// Checks names, parents, DOF counts, ranges and that the frame fits the
+// report budget (kMaxPoseReports parts).
+Result<void> ValidatePuppetSpec(const PuppetSpec& spec);
+
+// The report descriptor for `spec` (which must validate).
+Result<std::vector<uint8_t>> BuildPuppetDescriptor(const PuppetSpec& spec);
+
+// The joint directory as Input reports (report ID first), 64 bytes each.
+Result<std::vector<std::vector<uint8_t>>> EncodeDirectoryReports(
+    const PuppetSpec& spec);
+
+// ---- Host side -------------------------------------------------------------
+
+struct PuppetDofLayout {
+  int joint = 0;          // ordinal of the owning joint
+  DofAxis axis = DofAxis::kX;
+  HidField field;         // the rotation field
+  double min_rad = 0.0;   // physical range in radians
+  double max_rad = 0.0;
+};
+
+struct PuppetJointLayout {
+  std::string name;           // from the directory; empty until it arrives
+  int parent = -1;            // ordinal, -1 for none
+  std::vector<int> dofs;      // indices into PuppetLayout::dofs, in order
+};
+
+struct PuppetPartLayout {
+  uint8_t report_id = 0;
+  size_t wire_size = 0;       // bytes including the report ID
+  HidField frame_counter;
+};
+
+struct PuppetLayout {
+  std::vector<PuppetPartLayout> parts;   // in report ID order
+  bool has_buttons = false;
+  HidField buttons;                      // in parts[0]
+  std::vector<PuppetJointLayout> joints;
+  std::vector<PuppetDofLayout> dofs;
+};
+
+// Learns the layout from a parsed descriptor. Fails with kUnsupported when
+// the descriptor has no posebridge puppet collection (e.g. a pen tablet),
+// and with kParse when the collection breaks the profile (a rotation field
+// without a rotation unit, a joint with no DOF, a part without a counter).
+Result<PuppetLayout> PuppetLayoutFromDescriptor(const ReportDescriptor& desc);
+
+// Encodes one frame as its pose reports (report ID first), the device side
+// of the same layout. `dof_angles_rad` has one angle per layout DOF; angles
+// outside a DOF's range are clamped. Fails on a size mismatch.
+Result<std::vector<std::vector<uint8_t>>> EncodePoseReports(
+    const PuppetLayout& layout, uint16_t frame_counter, uint32_t buttons,
+    std::span<const double> dof_angles_rad);
+
+}  // namespace pb

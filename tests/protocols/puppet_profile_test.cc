@@ -1,0 +1,218 @@
+#include "protocols/puppet/puppet_profile.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "protocols/puppet/puppet_decoder.h"
+
+namespace pb {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+class PuppetProfileTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto bytes = BuildPuppetDescriptor(spec);
+    ASSERT_TRUE(bytes.has_value()) << bytes.error().ToString();
+    descriptor = *bytes;
+    auto d = ParseReportDescriptor(descriptor);
+    ASSERT_TRUE(d.has_value()) << d.error().ToString();
+    auto l = PuppetLayoutFromDescriptor(*d);
+    ASSERT_TRUE(l.has_value()) << l.error().ToString();
+    layout = *l;
+  }
+
+  std::vector<double> RandomAngles(std::mt19937& rng) {
+    std::vector<double> a;
+    for (const PuppetDofLayout& d : layout.dofs) {
+      a.push_back(std::uniform_real_distribution<double>(d.min_rad, d.max_rad)(rng));
+    }
+    return a;
+  }
+
+  PuppetDecoder DecoderWithDirectory() {
+    auto dec = PuppetDecoder::Create(descriptor);
+    EXPECT_TRUE(dec.has_value());
+    const auto pages = EncodeDirectoryReports(spec);
+    for (const auto& page : *pages) {
+      EXPECT_TRUE(dec->Feed(page).has_value());
+    }
+    EXPECT_TRUE(dec->directory_complete());
+    return std::move(*dec);
+  }
+
+  PuppetSpec spec = DefaultPuppetSpec();
+  std::vector<uint8_t> descriptor;
+  PuppetLayout layout;
+};
+
+TEST_F(PuppetProfileTest, DescriptorDeclaresEveryJointAndDof) {
+  ASSERT_EQ(layout.joints.size(), 17u);
+  EXPECT_EQ(layout.dofs.size(), 13u * 3 + 4);
+  EXPECT_TRUE(layout.has_buttons);
+  EXPECT_EQ(layout.buttons.count, 4u);
+  for (const PuppetPartLayout& p : layout.parts) {
+    EXPECT_LE(p.wire_size, 64u) << "report " << int(p.report_id) << " fits full speed";
+  }
+  EXPECT_EQ(layout.parts.size(), 3u);
+  // The elbow is one hinge about X with the declared range.
+  const PuppetJointLayout& elbow = layout.joints[6];
+  ASSERT_EQ(elbow.dofs.size(), 1u);
+  const PuppetDofLayout& flex = layout.dofs[static_cast<size_t>(elbow.dofs[0])];
+  EXPECT_EQ(flex.axis, DofAxis::kX);
+  EXPECT_NEAR(flex.min_rad, -160 * kDeg, 1e-12);
+  EXPECT_NEAR(flex.max_rad, 10 * kDeg, 1e-12);
+  // Ball joints list Z, Y, X as the spec does.
+  const PuppetJointLayout& shoulder = layout.joints[5];
+  ASSERT_EQ(shoulder.dofs.size(), 3u);
+  EXPECT_EQ(layout.dofs[static_cast<size_t>(shoulder.dofs[0])].axis, DofAxis::kZ);
+  EXPECT_EQ(layout.dofs[static_cast<size_t>(shoulder.dofs[2])].axis, DofAxis::kX);
+}
+
+TEST_F(PuppetProfileTest, DirectoryNamesEveryJointAndParent) {
+  PuppetDecoder dec = DecoderWithDirectory();
+  for (size_t j = 0; j < spec.joints.size(); ++j) {
+    EXPECT_EQ(dec.layout().joints[j].name, spec.joints[j].name);
+    EXPECT_EQ(dec.layout().joints[j].parent, spec.joints[j].parent);
+  }
+}
+
+TEST_F(PuppetProfileTest, FramesRoundTripToBetterThanAMicroradian) {
+  PuppetDecoder dec = DecoderWithDirectory();
+  std::mt19937 rng(42);
+  for (uint16_t frame = 0; frame < 200; ++frame) {
+    const auto angles = RandomAngles(rng);
+    const uint32_t buttons = frame % 7 == 0 ? puppet::kButtonCapture : 0;
+    auto reports = EncodePoseReports(layout, frame, buttons, angles);
+    ASSERT_TRUE(reports.has_value());
+    ASSERT_EQ(reports->size(), 3u);
+    for (size_t r = 0; r + 1 < reports->size(); ++r) {
+      auto partial = dec.Feed((*reports)[r]);
+      ASSERT_TRUE(partial.has_value());
+      EXPECT_FALSE(partial->has_value()) << "a frame needs all its parts";
+    }
+    auto out = dec.Feed(reports->back());
+    ASSERT_TRUE(out.has_value()) << out.error().ToString();
+    ASSERT_TRUE(out->has_value());
+    EXPECT_EQ((*out)->frame_counter, frame);
+    EXPECT_EQ((*out)->buttons, buttons);
+    for (size_t d = 0; d < angles.size(); ++d) {
+      EXPECT_NEAR((*out)->dof_angles_rad[d], angles[d], 1e-8) << "dof " << d;
+    }
+  }
+  EXPECT_EQ(dec.stats().frames, 200u);
+  EXPECT_EQ(dec.stats().incomplete_frames, 0u);
+}
+
+TEST_F(PuppetProfileTest, FramesBeforeTheDirectoryAreCountedNotYielded) {
+  auto dec = PuppetDecoder::Create(descriptor);
+  ASSERT_TRUE(dec.has_value());
+  std::mt19937 rng(1);
+  const auto reports = EncodePoseReports(layout, 1, 0, RandomAngles(rng));
+  for (const auto& r : *reports) {
+    auto out = dec->Feed(r);
+    ASSERT_TRUE(out.has_value());
+    EXPECT_FALSE(out->has_value());
+  }
+  EXPECT_EQ(dec->stats().before_directory, 1u);
+  EXPECT_EQ(dec->stats().frames, 0u);
+}
+
+TEST_F(PuppetProfileTest, CorruptReportsNeverYieldAFrame) {
+  PuppetDecoder dec = DecoderWithDirectory();
+  std::mt19937 rng(3);
+  auto reports = *EncodePoseReports(layout, 9, 0, RandomAngles(rng));
+
+  std::vector<uint8_t> truncated = reports[0];
+  truncated.pop_back();
+  auto r1 = dec.Feed(truncated);
+  ASSERT_FALSE(r1.has_value());
+  EXPECT_EQ(r1.error().code, ErrorCode::kCorrupt);
+
+  auto r2 = dec.Feed(std::vector<uint8_t>{0x0E, 1, 2});
+  ASSERT_FALSE(r2.has_value());
+  EXPECT_NE(r2.error().message.find("unknown report ID 14"), std::string::npos);
+
+  // -2^31 is outside the declared logical range -(2^31-1)..2^31-1.
+  std::vector<uint8_t> out_of_range = reports[1];
+  const HidField& f = layout.dofs[static_cast<size_t>(layout.joints[8].dofs[0])].field;
+  ASSERT_EQ(f.report_id, 2);
+  ASSERT_TRUE(InsertField(f, std::span(out_of_range).subspan(1), 0, INT32_MIN));
+  auto r3 = dec.Feed(out_of_range);
+  ASSERT_FALSE(r3.has_value());
+  EXPECT_EQ(dec.stats().out_of_range, 1u);
+
+  // The good parts still complete the frame: the corrupt one was not applied.
+  for (const auto& r : reports) ASSERT_TRUE(dec.Feed(r).has_value());
+  EXPECT_EQ(dec.stats().frames, 1u);
+  EXPECT_EQ(dec.stats().malformed_reports, 1u);
+  EXPECT_EQ(dec.stats().unknown_reports, 1u);
+}
+
+TEST_F(PuppetProfileTest, AFrameMissingAPartIsCountedAsIncomplete) {
+  PuppetDecoder dec = DecoderWithDirectory();
+  std::mt19937 rng(5);
+  auto a = *EncodePoseReports(layout, 1, 0, RandomAngles(rng));
+  auto b = *EncodePoseReports(layout, 2, 0, RandomAngles(rng));
+  ASSERT_TRUE(dec.Feed(a[0]).has_value());
+  ASSERT_TRUE(dec.Feed(a[1]).has_value());  // a[2] is lost
+  for (const auto& r : b) ASSERT_TRUE(dec.Feed(r).has_value());
+  EXPECT_EQ(dec.stats().incomplete_frames, 1u);
+  EXPECT_EQ(dec.stats().frames, 1u);
+}
+
+TEST_F(PuppetProfileTest, AngleUnitComesFromTheDescriptor) {
+  // A 12-bit encoder board declaring radians (SI rotation) over 0..2pi
+  // (physical 0..6283 with exponent -3) decodes through the same code.
+  PuppetSpec small;
+  small.bits_per_dof = 12;
+  small.joints = {{"l_elbow", -1, {{DofAxis::kX, -90, 90}}}};
+  auto bytes = BuildPuppetDescriptor(small);
+  ASSERT_TRUE(bytes.has_value());
+  auto d = ParseReportDescriptor(*bytes);
+  auto l = PuppetLayoutFromDescriptor(*d);
+  ASSERT_TRUE(l.has_value());
+  EXPECT_EQ(l->dofs[0].field.bit_size, 12u);
+  EXPECT_EQ(l->dofs[0].field.logical_max, 2047);
+  const double step = (l->dofs[0].max_rad - l->dofs[0].min_rad) / (2 * 2047);
+  auto dec = PuppetDecoder::Create(*bytes);
+  const auto pages = EncodeDirectoryReports(small);
+  for (const auto& p : *pages) ASSERT_TRUE(dec->Feed(p).has_value());
+  auto reports = *EncodePoseReports(*l, 0, 0, std::vector<double>{0.3});
+  auto out = dec->Feed(reports[0]);
+  ASSERT_TRUE(out.has_value() && out->has_value());
+  EXPECT_NEAR((*out)->dof_angles_rad[0], 0.3, step);
+}
+
+TEST_F(PuppetProfileTest, APenTabletIsNotAPuppet) {
+  const std::vector<uint8_t> mouse = {0x05, 0x01, 0x09, 0x02, 0xA1, 0x01, 0x05, 0x09,
+                                      0x19, 0x01, 0x29, 0x03, 0x15, 0x00, 0x25, 0x01,
+                                      0x95, 0x03, 0x75, 0x01, 0x81, 0x02, 0xC0};
+  auto dec = PuppetDecoder::Create(mouse);
+  ASSERT_FALSE(dec.has_value());
+  EXPECT_EQ(dec.error().code, ErrorCode::kUnsupported);
+  EXPECT_NE(dec.error().message.find("not a posebridge puppet"), std::string::npos);
+}
+
+TEST(PuppetSpec, RejectsBadSpecs) {
+  PuppetSpec s = DefaultPuppetSpec();
+  s.joints[3].parent = 7;
+  EXPECT_FALSE(ValidatePuppetSpec(s).has_value());
+  s = DefaultPuppetSpec();
+  s.joints[1].name = s.joints[0].name;
+  EXPECT_FALSE(ValidatePuppetSpec(s).has_value());
+  s = DefaultPuppetSpec();
+  s.joints[2].dofs.clear();
+  EXPECT_FALSE(BuildPuppetDescriptor(s).has_value());
+  s = DefaultPuppetSpec();
+  s.bits_per_dof = 40;
+  EXPECT_FALSE(ValidatePuppetSpec(s).has_value());
+  EXPECT_TRUE(ValidatePuppetSpec(DefaultPuppetSpec()).has_value());
+}
+
+}  // namespace
+}  // namespace pb
