@@ -8,6 +8,7 @@ add_library(pb_core
   skeleton/default_humanoid.cc
   kinematics/forward_kinematics.cc
   animation/key_pose_track.cc
+  formats/collada_writer.cc
 )
 target_include_directories(pb_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pb_core PUBLIC Eigen3::Eigen tl::expected PRIVATE pugixml::pugixml)

@@ -1,0 +1,345 @@
+#include "core/formats/collada_writer.h"
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <string_view>
+#include <unordered_set>
+#include <utility>
+#include <vector>
+
+#include <pugixml.hpp>
+
+#include "core/io/file.h"
+
+namespace pb {
+namespace {
+
+constexpr const char* kColladaNamespace =
+    "http://www.collada.org/2005/11/COLLADASchema";
+
+// Frame-number rounding slack: start_s * fps that lands 1e-9 above an integer
+// through floating-point noise (0.28 * 25 = 7.000000000000001) still starts at
+// that frame rather than the next one.
+constexpr double kFrameEpsilon = 1e-9;
+
+void AppendNumber(std::string& out, double value) {
+  // Shortest text that reads back as the same double: exact round trip, and
+  // far below the 1e-6 m the importers need.
+  char buffer[32];
+  const auto [end, ec] = std::to_chars(buffer, buffer + sizeof(buffer), value);
+  if (ec != std::errc()) {
+    out += '0';  // Unreachable: 32 chars hold any double.
+    return;
+  }
+  out.append(buffer, end);
+}
+
+// COLLADA matrices are row-major text.
+void AppendMatrix(std::string& out, const Transform& t) {
+  const Eigen::Matrix4d m = t.ToMatrix();
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) {
+      if (r != 0 || c != 0) out += ' ';
+      AppendNumber(out, m(r, c));
+    }
+  }
+}
+
+// Rewrites `name` into an XML NCName: ASCII letters, digits, '_', '-', '.',
+// not starting with a digit, '-' or '.'. Each other character (each UTF-8
+// code point, not each byte) becomes one '_'.
+std::string ToNcName(std::string_view name) {
+  std::string out;
+  out.reserve(name.size() + 1);
+  for (size_t i = 0; i < name.size(); ++i) {
+    const auto c = static_cast<unsigned char>(name[i]);
+    const bool ascii_ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
+                          (c >= '0' && c <= '9') || c == '_' || c == '-' ||
+                          c == '.';
+    if (ascii_ok) {
+      out += static_cast<char>(c);
+    } else if ((c & 0xC0) != 0x80) {  // Not a UTF-8 continuation byte.
+      out += '_';
+    }
+  }
+  if (out.empty() || !((out[0] >= 'a' && out[0] <= 'z') ||
+                       (out[0] >= 'A' && out[0] <= 'Z') || out[0] == '_')) {
+    out.insert(out.begin(), '_');
+  }
+  return out;
+}
+
+// Hands out document-unique ids: the wanted one, or with "_2", "_3", ...
+class IdAllocator {
+ public:
+  std::string Take(const std::string& wanted) {
+    std::string id = wanted;
+    for (int n = 2; !used_.insert(id).second; ++n) {
+      id = wanted + "_" + std::to_string(n);
+    }
+    return id;
+  }
+
+ private:
+  std::unordered_set<std::string> used_;
+};
+
+std::string UtcNowIso8601() {
+  using namespace std::chrono;
+  const auto now = floor<seconds>(system_clock::now());
+  const auto day = floor<days>(now);
+  const year_month_day ymd{day};
+  const hh_mm_ss<seconds> hms{now - day};
+  char buffer[32];
+  std::snprintf(
+      buffer, sizeof(buffer), "%04d-%02u-%02uT%02ld:%02ld:%02ldZ",
+      static_cast<int>(ymd.year()), static_cast<unsigned>(ymd.month()),
+      static_cast<unsigned>(ymd.day()), static_cast<long>(hms.hours().count()),
+      static_cast<long>(hms.minutes().count()),
+      static_cast<long>(hms.seconds().count()));
+  return buffer;
+}
+
+pugi::xml_node Child(pugi::xml_node parent, const char* name) {
+  return parent.append_child(name);
+}
+
+void SetText(pugi::xml_node node, const std::string& text) {
+  node.append_child(pugi::node_pcdata).set_value(text.c_str());
+}
+
+// <source id> with one array and an accessor of `count` elements of `stride`
+// values, described by one named <param> (Blender skips unnamed params).
+void AppendSource(pugi::xml_node animation, IdAllocator& ids,
+                  const std::string& id, const char* array_element,
+                  const std::string& values, size_t count, int stride,
+                  const char* param_name, const char* param_type) {
+  pugi::xml_node source = Child(animation, "source");
+  source.append_attribute("id") = id.c_str();
+  const std::string array_id = ids.Take(id + "-array");
+  pugi::xml_node array = Child(source, array_element);
+  array.append_attribute("id") = array_id.c_str();
+  array.append_attribute("count") =
+      std::to_string(count * static_cast<size_t>(stride)).c_str();
+  SetText(array, values);
+  pugi::xml_node accessor =
+      Child(Child(source, "technique_common"), "accessor");
+  accessor.append_attribute("source") = ("#" + array_id).c_str();
+  accessor.append_attribute("count") = std::to_string(count).c_str();
+  accessor.append_attribute("stride") = std::to_string(stride).c_str();
+  pugi::xml_node param = Child(accessor, "param");
+  param.append_attribute("name") = param_name;
+  param.append_attribute("type") = param_type;
+}
+
+struct StringWriter : pugi::xml_writer {
+  std::string out;
+  void write(const void* data, size_t size) override {
+    out.append(static_cast<const char*>(data), size);
+  }
+};
+
+}  // namespace
+
+Result<std::string> WriteColladaAnimation(const Skeleton& skeleton,
+                                          const KeyPoseTrack& keys,
+                                          const ColladaExportOptions& options) {
+  if (keys.empty()) {
+    return Fail(ErrorCode::kInvalidArgument,
+                "COLLADA export: the key-pose track has no key pose");
+  }
+  if (!std::isfinite(options.fps) || options.fps <= 0.0) {
+    return Fail(ErrorCode::kInvalidArgument,
+                "COLLADA export: fps must be finite and > 0, got " +
+                    std::to_string(options.fps));
+  }
+  const double start_s = options.start_s.value_or(keys.keys().front().time_s);
+  const double end_s = options.end_s.value_or(keys.keys().back().time_s);
+  if (!std::isfinite(start_s) || !std::isfinite(end_s)) {
+    return Fail(ErrorCode::kInvalidArgument,
+                "COLLADA export: start and end times must be finite");
+  }
+  if (end_s < start_s) {
+    return Fail(ErrorCode::kInvalidArgument,
+                "COLLADA export: end time " + std::to_string(end_s) +
+                    " s lies before start time " + std::to_string(start_s) +
+                    " s");
+  }
+  const double first_frame = std::floor(start_s * options.fps + kFrameEpsilon);
+  const double last_frame =
+      std::max(first_frame, std::ceil(end_s * options.fps - kFrameEpsilon));
+  const double num_samples_d = last_frame - first_frame + 1.0;
+  const auto num_joints = static_cast<size_t>(skeleton.num_joints());
+  if (!(num_samples_d * static_cast<double>(num_joints) <=
+        kMaxColladaMatrices)) {
+    return Fail(ErrorCode::kInvalidArgument,
+                "COLLADA export: " + std::to_string(num_samples_d) +
+                    " samples of " + std::to_string(num_joints) +
+                    " joints exceed the limit of " +
+                    std::to_string(static_cast<int64_t>(kMaxColladaMatrices)) +
+                    " matrices; lower fps or shorten the range");
+  }
+  // Frame numbers stay exact integers in a double (and fit int64_t).
+  constexpr double kMaxFrame = 9007199254740992.0;  // 2^53
+  if (!(std::abs(first_frame) <= kMaxFrame &&
+        std::abs(last_frame) <= kMaxFrame)) {
+    return Fail(ErrorCode::kInvalidArgument,
+                "COLLADA export: the time range lies too far from 0 s for "
+                "whole frame numbers at this fps");
+  }
+  const auto first = static_cast<int64_t>(first_frame);
+  const auto num_samples = static_cast<size_t>(num_samples_d);
+
+  // Sample every frame once; one text buffer of matrices per joint.
+  std::vector<std::string> matrices(num_joints);
+  std::string times;
+  const auto parents = skeleton.parents();
+  const auto rest = skeleton.rest_locals();
+  for (size_t i = 0; i < num_samples; ++i) {
+    const double t =
+        static_cast<double>(first + static_cast<int64_t>(i)) / options.fps;
+    Result<Pose> pose = keys.Sample(skeleton, t, options.interpolation);
+    if (!pose) {
+      Error error = pose.error();
+      error.message = "COLLADA export: " + error.message;
+      return Fail(std::move(error));
+    }
+    if (i != 0) times += ' ';
+    AppendNumber(times, t);
+    for (size_t j = 0; j < num_joints; ++j) {
+      // The same local transform that LocalToModel composes.
+      const Transform local{
+          j == 0 ? pose->root_translation_m : rest[j].translation_m,
+          pose->local_rotations[j]};
+      std::string& m = matrices[j];
+      if (i != 0) m += '\n';
+      AppendMatrix(m, local);
+    }
+  }
+
+  pugi::xml_document doc;
+  pugi::xml_node decl = doc.append_child(pugi::node_declaration);
+  decl.append_attribute("version") = "1.0";
+  decl.append_attribute("encoding") = "utf-8";
+  pugi::xml_node root = Child(doc, "COLLADA");
+  root.append_attribute("xmlns") = kColladaNamespace;
+  root.append_attribute("version") = "1.4.1";
+
+  pugi::xml_node asset = Child(root, "asset");
+  pugi::xml_node contributor = Child(asset, "contributor");
+  SetText(Child(contributor, "authoring_tool"), "posebridge");
+  if (!options.source_comment.empty()) {
+    SetText(Child(contributor, "comments"), options.source_comment);
+  }
+  const std::string now = UtcNowIso8601();
+  SetText(Child(asset, "created"), now);
+  SetText(Child(asset, "modified"), now);
+  pugi::xml_node unit = Child(asset, "unit");
+  unit.append_attribute("meter") = "1";
+  unit.append_attribute("name") = "meter";
+  SetText(Child(asset, "up_axis"), "Y_UP");
+
+  IdAllocator ids;
+  // Joint ids first, so that they keep their names whenever possible.
+  ids.Take("Scene");
+  std::vector<std::string> joint_ids(num_joints);
+  for (size_t j = 0; j < num_joints; ++j) {
+    joint_ids[j] = ids.Take(ToNcName(skeleton.name(static_cast<int>(j))));
+  }
+
+  pugi::xml_node animations = Child(root, "library_animations");
+  std::string interpolations;
+  interpolations.reserve(num_samples * 7);
+  for (size_t i = 0; i < num_samples; ++i) {
+    if (i != 0) interpolations += ' ';
+    interpolations += "LINEAR";
+  }
+  for (size_t j = 0; j < num_joints; ++j) {
+    const std::string& jid = joint_ids[j];
+    pugi::xml_node animation = Child(animations, "animation");
+    animation.append_attribute("id") = ids.Take(jid + "-anim").c_str();
+    const std::string input_id = ids.Take(jid + "-time");
+    const std::string output_id = ids.Take(jid + "-matrix");
+    const std::string interp_id = ids.Take(jid + "-interpolation");
+    const std::string sampler_id = ids.Take(jid + "-sampler");
+    AppendSource(animation, ids, input_id, "float_array", times, num_samples, 1,
+                 "TIME", "float");
+    AppendSource(animation, ids, output_id, "float_array", matrices[j],
+                 num_samples, 16, "TRANSFORM", "float4x4");
+    AppendSource(animation, ids, interp_id, "Name_array", interpolations,
+                 num_samples, 1, "INTERPOLATION", "Name");
+    pugi::xml_node sampler = Child(animation, "sampler");
+    sampler.append_attribute("id") = sampler_id.c_str();
+    const std::pair<const char*, const std::string*> inputs[] = {
+        {"INPUT", &input_id},
+        {"OUTPUT", &output_id},
+        {"INTERPOLATION", &interp_id}};
+    for (const auto& [semantic, id] : inputs) {
+      pugi::xml_node input = Child(sampler, "input");
+      input.append_attribute("semantic") = semantic;
+      input.append_attribute("source") = ("#" + *id).c_str();
+    }
+    pugi::xml_node channel = Child(animation, "channel");
+    channel.append_attribute("source") = ("#" + sampler_id).c_str();
+    channel.append_attribute("target") = (jid + "/transform").c_str();
+    matrices[j].clear();
+    matrices[j].shrink_to_fit();
+  }
+
+  // The joint hierarchy: nodes nest as the skeleton does (parents come
+  // before children in the flat order, so the parent node already exists).
+  //
+  // Blender 3.4 needs nothing more: for a JOINT node at the root of the
+  // visual scene its importer adds an armature object on the fly and builds
+  // one bone per JOINT node (head = the joint's rest position), with no skin
+  // controller, mesh or wrapper node; tried and measured in
+  // blender_roundtrip_test. It turns Y_UP into its Z_UP through the
+  // armature object's matrix and each "<id>/transform" matrix channel into
+  // LINEAR loc/quat/scale curves of the bone, converting times to frames with
+  // the scene's fps (so the reader sets the scene fps to options.fps before
+  // importing). Every <param> is named: Blender ignores unnamed ones.
+  pugi::xml_node scene =
+      Child(Child(root, "library_visual_scenes"), "visual_scene");
+  scene.append_attribute("id") = "Scene";
+  scene.append_attribute("name") = "Scene";
+  std::vector<pugi::xml_node> nodes(num_joints);
+  for (size_t j = 0; j < num_joints; ++j) {
+    const int p = parents[j];
+    pugi::xml_node parent =
+        p == Skeleton::kNoParent ? scene : nodes[static_cast<size_t>(p)];
+    pugi::xml_node node = Child(parent, "node");
+    node.append_attribute("id") = joint_ids[j].c_str();
+    node.append_attribute("name") = joint_ids[j].c_str();
+    node.append_attribute("sid") = joint_ids[j].c_str();
+    node.append_attribute("type") = "JOINT";
+    pugi::xml_node matrix = Child(node, "matrix");
+    matrix.append_attribute("sid") = "transform";
+    std::string text;
+    AppendMatrix(text, rest[j]);
+    SetText(matrix, text);
+    nodes[j] = node;
+  }
+
+  pugi::xml_node instance =
+      Child(Child(root, "scene"), "instance_visual_scene");
+  instance.append_attribute("url") = "#Scene";
+
+  StringWriter writer;
+  doc.save(writer, "  ", pugi::format_default, pugi::encoding_utf8);
+  return std::move(writer.out);
+}
+
+Result<void> SaveColladaAnimation(const std::string& path,
+                                  const Skeleton& skeleton,
+                                  const KeyPoseTrack& keys,
+                                  const ColladaExportOptions& options) {
+  Result<std::string> text = WriteColladaAnimation(skeleton, keys, options);
+  if (!text) return Fail(text.error().InFile(path));
+  return WriteFileAtomic(path, *text);
+}
+
+}  // namespace pb
