@@ -25,3 +25,4 @@ function(pb_add_test name)
 endfunction()
 
 add_subdirectory(core)
+add_subdirectory(protocols)

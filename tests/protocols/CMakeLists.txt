@@ -1,0 +1,1 @@
+pb_add_test(hid_recording_test SOURCES hid_recording_test.cc LIBS pb_protocols)
