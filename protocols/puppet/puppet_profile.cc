@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
+#include <utility>
 
 #include "protocols/hid/descriptor_writer.h"
 
@@ -121,6 +123,9 @@ Result<std::vector<uint8_t>> BuildPuppetDescriptor(const PuppetSpec& spec) {
       .Collection(hid::kCollectionApplication);
   const auto parts = AssignParts(spec);
   for (size_t p = 0; p < parts.size(); ++p) {
+    // The DOF globals last written in this part (the counter and buttons
+    // before them change the sizes and ranges).
+    std::optional<std::pair<int, int>> dof_globals;
     w.ReportId(static_cast<uint8_t>(puppet::kFirstPoseReportId + p));
     w.UsagePage(puppet::kUsagePage).Usage(puppet::kUsageFrameCounter)
         .LogicalMinimum(0).LogicalMaximumUnsigned(0xFFFF)
@@ -136,14 +141,21 @@ Result<std::vector<uint8_t>> BuildPuppetDescriptor(const PuppetSpec& spec) {
       w.UsagePage(puppet::kUsagePage).Usage(puppet::kUsageJoint)
           .Collection(hid::kCollectionLogical);
       for (const PuppetDofSpec& d : joint.dofs) {
-        w.UsagePage(hid::kPageGenericDesktop).Usage(AxisUsage(d.axis))
-            .LogicalMinimum(-LogicalMax(spec.bits_per_dof))
-            .LogicalMaximum(LogicalMax(spec.bits_per_dof))
-            .PhysicalMinimum(d.min_deg * 100).PhysicalMaximum(d.max_deg * 100)
-            .Unit(0x14)  // English rotation, degrees^1
-            .UnitExponent(-2)
-            .ReportSize(static_cast<uint32_t>(spec.bits_per_dof)).ReportCount(1)
-            .Input(hid::kFlagVariable);
+        // Globals persist between main items, so each is written only when
+        // it changes: ball joints that share a range cost 4 bytes a DOF.
+        w.UsagePage(hid::kPageGenericDesktop).Usage(AxisUsage(d.axis));
+        if (!dof_globals || dof_globals->first != d.min_deg || dof_globals->second != d.max_deg) {
+          if (!dof_globals) {
+            w.LogicalMinimum(-LogicalMax(spec.bits_per_dof))
+                .LogicalMaximum(LogicalMax(spec.bits_per_dof))
+                .Unit(0x14)  // English rotation, degrees^1
+                .UnitExponent(-2)
+                .ReportSize(static_cast<uint32_t>(spec.bits_per_dof)).ReportCount(1);
+          }
+          w.PhysicalMinimum(d.min_deg * 100).PhysicalMaximum(d.max_deg * 100);
+          dof_globals = std::make_pair(d.min_deg, d.max_deg);
+        }
+        w.Input(hid::kFlagVariable);
       }
       w.EndCollection();
     }
