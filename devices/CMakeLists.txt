@@ -1,1 +1,13 @@
-# placeholder until sources land
+# pb_devices: the device-abstraction layer (InputDevice, URIs, mapping) and
+# the thin backends that touch the OS (hidapi).
+add_library(pb_devices
+  device_uri.cc
+  puppet_mapper.cc
+)
+target_link_libraries(pb_devices PUBLIC pb_protocols)
+if(PB_WITH_HIDAPI)
+  target_sources(pb_devices PRIVATE hidapi_puppet_device.cc)
+  target_link_libraries(pb_devices PRIVATE PkgConfig::HIDAPI)
+  target_compile_definitions(pb_devices PUBLIC PB_WITH_HIDAPI=1)
+endif()
+pb_target_defaults(pb_devices)

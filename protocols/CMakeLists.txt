@@ -1,6 +1,9 @@
 # pb_protocols: bytes or text <-> typed values. Depends on core only; no OS calls.
 add_library(pb_protocols
+  hid/report_descriptor.cc
   hid/hid_recording.cc
+  puppet/puppet_profile.cc
+  puppet/puppet_decoder.cc
 )
 target_link_libraries(pb_protocols PUBLIC pb_core)
 pb_target_defaults(pb_protocols)

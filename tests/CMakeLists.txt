@@ -26,3 +26,5 @@ endfunction()
 
 add_subdirectory(core)
 add_subdirectory(protocols)
+add_subdirectory(devices)
+add_subdirectory(simulators)

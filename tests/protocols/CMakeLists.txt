@@ -1,1 +1,3 @@
+pb_add_test(report_descriptor_test SOURCES report_descriptor_test.cc LIBS pb_protocols)
+pb_add_test(puppet_profile_test SOURCES puppet_profile_test.cc LIBS pb_protocols)
 pb_add_test(hid_recording_test SOURCES hid_recording_test.cc LIBS pb_protocols)

@@ -1,0 +1,194 @@
+#include "cli/cli.h"
+
+#include <ostream>
+
+#include "cli/common.h"
+#include "core/kinematics/forward_kinematics.h"
+#include "core/skeleton/default_humanoid.h"
+#ifdef PB_WITH_HIDAPI
+#include "devices/hidapi_puppet_device.h"
+#endif
+
+namespace pb::cli {
+namespace {
+
+constexpr const char* kVersion = "0.1.0";
+
+constexpr const char* kUsage = R"(usage: posebridge COMMAND [OPTIONS]
+
+Pose a 3D skeleton for ANVIL annotations with a tangible puppet.
+
+commands:
+  capture    record key poses from a puppet (or a replay) into an ANVIL file
+  replay     play a recorded puppet session; --jsonl prints one pose a line
+  record     write a device's reports to a hid-recorder file
+  sample     interpolate an annotation's key poses; --jsonl prints poses
+  export     export an annotation's key poses as a COLLADA animation
+  skeleton   show a skeleton's joints and chains
+  devices    list puppets and simulators
+
+Run 'posebridge COMMAND --help' for a command's options.
+Device URIs: hid:VID:PID[:SERIAL], hidraw:/dev/hidrawN, replay:FILE, sim:virtual-puppet
+)";
+
+constexpr const char* kSkeletonHelp = R"(usage: posebridge skeleton default [--json]
+
+Prints the joints (name, parent, rest local transform, rest model position)
+and the kinematic chains of a skeleton. Lengths in metres, rotations as
+w,x,y,z quaternions, Y up.
+)";
+
+constexpr const char* kDevicesHelp = R"(usage: posebridge devices [--json]
+
+Lists the HID devices this machine sees (marking those that speak the
+posebridge puppet profile) and the built-in simulators.
+)";
+
+}  // namespace
+
+int CmdSkeleton(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
+  OptionSpec spec{{}, {"--json", "--help"}, 1};
+  auto args = Args::Parse("skeleton", argv, spec);
+  if (!args) {
+    err << "posebridge skeleton: " << args.error().ToString() << '\n';
+    return kExitUsage;
+  }
+  if (args->Has("--help")) {
+    out << kSkeletonHelp;
+    return kExitOk;
+  }
+  if (args->positional().empty()) {
+    err << "posebridge skeleton: name a skeleton, e.g. 'posebridge skeleton default'\n";
+    return kExitUsage;
+  }
+  const std::string name = args->positional()[0];
+  auto skel = LoadSkeleton(name);
+  if (!skel) {
+    err << "posebridge skeleton: " << skel.error().ToString() << '\n';
+    return kExitFailure;
+  }
+  const pb::Skeleton& s = *skel;
+  std::vector<Transform> models(static_cast<size_t>(s.num_joints()));
+  (void)LocalToModel(s, Pose::Rest(s), models);
+  if (args->Has("--json")) {
+    Json j;
+    j["name"] = name;
+    j["units"] = {{"length", "m"}, {"up_axis", "Y"}};
+    Json joints = Json::array();
+    for (int i = 0; i < s.num_joints(); ++i) {
+      const auto u = static_cast<size_t>(i);
+      const Transform& r = s.rest_locals()[u];
+      Json jj;
+      jj["name"] = s.name(i);
+      jj["parent"] = s.parent(i) < 0 ? Json(nullptr) : Json(s.name(s.parent(i)));
+      jj["rest_local"] = {
+          {"translation", {r.translation_m.x(), r.translation_m.y(), r.translation_m.z()}},
+          {"rotation", {r.rotation.w(), r.rotation.x(), r.rotation.y(), r.rotation.z()}}};
+      const Vec3& p = models[u].translation_m;
+      jj["rest_model_position"] = {p.x(), p.y(), p.z()};
+      joints.push_back(std::move(jj));
+    }
+    j["joints"] = std::move(joints);
+    Json chains = Json::array();
+    for (const Chain& c : s.chains()) {
+      Json names = Json::array();
+      for (int jt : c.joints) names.push_back(s.name(jt));
+      chains.push_back({{"name", c.name}, {"joints", std::move(names)}});
+    }
+    j["chains"] = std::move(chains);
+    out << j.dump(2) << '\n';
+    return kExitOk;
+  }
+  out << "skeleton '" << name << "': " << s.num_joints() << " joints (metres, Y up)\n";
+  char line[160];
+  for (int i = 0; i < s.num_joints(); ++i) {
+    const Vec3& p = models[static_cast<size_t>(i)].translation_m;
+    std::snprintf(line, sizeof line, "  %-12s parent %-12s rest position %7.3f %7.3f %7.3f\n",
+                  s.name(i).c_str(), s.parent(i) < 0 ? "-" : s.name(s.parent(i)).c_str(),
+                  p.x(), p.y(), p.z());
+    out << line;
+  }
+  for (const Chain& c : s.chains()) {
+    out << "  chain " << c.name << ":";
+    for (int jt : c.joints) out << ' ' << s.name(jt);
+    out << '\n';
+  }
+  return kExitOk;
+}
+
+int CmdDevices(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
+  OptionSpec spec{{}, {"--json", "--help"}, 0};
+  auto args = Args::Parse("devices", argv, spec);
+  if (!args) {
+    err << "posebridge devices: " << args.error().ToString() << '\n';
+    return kExitUsage;
+  }
+  if (args->Has("--help")) {
+    out << kDevicesHelp;
+    return kExitOk;
+  }
+  Json list = Json::array();
+  list.push_back({{"uri", "sim:virtual-puppet"},
+                  {"kind", "puppet"},
+                  {"name", "posebridge virtual puppet (built-in wave session)"},
+                  {"simulated", true}});
+  std::string hid_note;
+#ifdef PB_WITH_HIDAPI
+  auto hid = ListHidDevices();
+  if (!hid) {
+    hid_note = hid.error().ToString();
+  } else {
+    for (const HidDeviceListing& d : *hid) {
+      list.push_back({{"uri", d.uri},
+                      {"kind", d.is_puppet ? "puppet" : "hid"},
+                      {"name", d.name},
+                      {"path", d.path},
+                      {"serial", d.serial},
+                      {"simulated", false}});
+    }
+  }
+#else
+  hid_note = "built without hidapi: real puppets are not listed";
+#endif
+  if (args->Has("--json")) {
+    Json j{{"devices", list}};
+    if (!hid_note.empty()) j["note"] = hid_note;
+    out << j.dump(2) << '\n';
+    return kExitOk;
+  }
+  for (const Json& d : list) {
+    out << d["uri"].get<std::string>() << "\t" << d["kind"].get<std::string>() << "\t"
+        << d["name"].get<std::string>() << '\n';
+  }
+  if (!hid_note.empty()) out << "note: " << hid_note << '\n';
+  return kExitOk;
+}
+
+int Run(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
+  if (argv.empty() || argv[0] == "--help" || argv[0] == "-h" || argv[0] == "help") {
+    if (argv.size() >= 2) return Run({argv[1], "--help"}, out, err);
+    out << kUsage;
+    return argv.empty() ? kExitUsage : kExitOk;
+  }
+  if (argv[0] == "--version") {
+    out << "posebridge " << kVersion << '\n';
+    return kExitOk;
+  }
+  const std::string cmd = argv[0];
+  const std::vector<std::string> rest(argv.begin() + 1, argv.end());
+  if (cmd == "skeleton") return CmdSkeleton(rest, out, err);
+  if (cmd == "devices") return CmdDevices(rest, out, err);
+  if (cmd == "replay") return CmdReplay(rest, out, err);
+  if (cmd == "record") return CmdRecord(rest, out, err);
+  if (cmd == "capture") return CmdCapture(rest, out, err);
+  if (cmd == "sample") return CmdSample(rest, out, err);
+  if (cmd == "export") return CmdExport(rest, out, err);
+  if (cmd == "ik" || cmd == "render" || cmd == "complexity" || cmd == "calibrate") {
+    err << "posebridge: '" << cmd << "' is not implemented yet in this version\n";
+    return kExitFailure;
+  }
+  err << "posebridge: unknown command '" << cmd << "' (see: posebridge --help)\n";
+  return kExitUsage;
+}
+
+}  // namespace pb::cli

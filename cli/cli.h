@@ -1,0 +1,26 @@
+// cli/cli.h: the `posebridge` command, callable in-process.
+//
+// Run() is main() without the process: tests call it with argument vectors
+// and string streams. Errors go to `err` as one line, "posebridge CMD: ...",
+// with a non-zero return (1: the work failed, 2: usage).
+#pragma once
+
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+namespace pb::cli {
+
+// argv excludes the program name: {"replay", "FILE", "--jsonl"}.
+int Run(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
+
+// Subcommands (each parses its own options; argv excludes the command).
+int CmdSkeleton(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
+int CmdDevices(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
+int CmdReplay(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
+int CmdRecord(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
+int CmdCapture(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
+int CmdSample(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
+int CmdExport(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
+
+}  // namespace pb::cli

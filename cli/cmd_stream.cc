@@ -1,0 +1,427 @@
+// The streaming subcommands: replay, record, capture.
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <ostream>
+
+#include "cli/cli.h"
+#include "cli/common.h"
+#include "core/animation/key_pose_track.h"
+#include "core/formats/anvil_annotation.h"
+#include "core/formats/anvil_spec.h"
+#include "core/formats/collada_writer.h"
+#include "devices/device_uri.h"
+#include "devices/puppet_mapper.h"
+#include "devices/steady_clock.h"
+#include "protocols/hid/hid_recording.h"
+#include "simulators/open_device.h"
+
+namespace pb::cli {
+namespace {
+
+constexpr const char* kReplayHelp = R"(usage: posebridge replay FILE|URI [--skeleton S] [--speed X | --fast] [--jsonl]
+
+Plays a recorded puppet session (a hid-recorder .hid file, or any device
+URI) through the decoder and forward kinematics. With --jsonl, prints one
+JSON object per pose:
+  {"t":s,"frame":n,"joints":{name:[w,x,y,z]},"positions":{name:[x,y,z]}}
+t is seconds since the session start, frame counts poses from 0, joints are
+local joint rotations and positions model-space joint positions in metres.
+Without --jsonl, prints a summary. Replays run in real time (--speed 1)
+unless --speed or --fast says otherwise.
+)";
+
+constexpr const char* kRecordHelp = R"(usage: posebridge record --device URI -o FILE.hid [--duration S]
+
+Writes every raw report of a device, with its report descriptor, to a
+hid-recorder file that hid-tools' hid-replay also reads. Recording a replay
+or the simulator copies its reports as fast as possible; recording hardware
+runs until --duration seconds have passed or Ctrl-C.
+)";
+
+constexpr const char* kCaptureHelp = R"(usage: posebridge capture [--device URI | --replay FILE] -o OUT.anvil
+         [--annotation IN.anvil | --video VIDEO] [--track T] [--element I]
+         [--on-button | --at T1,T2,...] [--video-offset S] [--fps F]
+         [--collada OUT.dae] [--skeleton S] [--speed X | --fast] [--duration S]
+         [--json]
+
+Captures key poses from a puppet into an ANVIL annotation: one key pose per
+press of the puppet's capture button (--on-button, the default), or at the
+given media times (--at). A key's media time is the device time plus
+--video-offset (default 0); its frame is round(time * fps) (--fps, default
+25). Keys go into element I of track T (default track 'gesture'; default
+element: a new one after the track's last index, spanning the keys).
+
+Without --annotation a new annotation is made, with a spec (OUT.spec.xml)
+that declares the track's TimestampedPose attribute and names --video as its
+master video. --collada also writes
+the interpolated animation. Without --device or --replay, the built-in
+virtual puppet session (sim:virtual-puppet) is used. Replays and the
+simulator run as fast as possible unless --speed is given.
+
+A device that goes away ends the capture: what was captured is saved.
+)";
+
+struct StreamOptions {
+  std::string uri;
+  ReplayOptions replay;
+  bool is_hardware = false;
+};
+
+Result<StreamOptions> PickStream(const Args& args, const std::string& uri, bool fast_default) {
+  StreamOptions s;
+  s.uri = uri;
+  auto parsed = ParseDeviceUri(uri);
+  if (!parsed) return Fail(parsed.error());
+  s.is_hardware = parsed->scheme == DeviceUri::Scheme::kHid ||
+                  parsed->scheme == DeviceUri::Scheme::kHidraw;
+  auto speed = args.GetDouble("--speed");
+  if (!speed) return Fail(speed.error());
+  if (args.Has("--fast") && speed->has_value()) {
+    return Fail(ErrorCode::kInvalidArgument, "--fast and --speed exclude each other");
+  }
+  if (speed->has_value() && !(**speed > 0.0)) {
+    return Fail(ErrorCode::kInvalidArgument, "--speed must be > 0");
+  }
+  s.replay.speed = speed->value_or(1.0);
+  s.replay.fast = args.Has("--fast") || (fast_default && !speed->has_value());
+  return s;
+}
+
+int Report(std::ostream& err, const char* cmd, const Error& e, int code = kExitFailure) {
+  err << "posebridge " << cmd << ": " << e.ToString() << '\n';
+  return code;
+}
+
+// Drives a device to its end, calling on_frame(frame, pose) for every pose.
+// Returns the reason the stream ended: EndOfStream, a stop request, the
+// duration, or the device's loss (as an error).
+template <typename OnFrame>
+Result<void> Pump(InputDevice& dev, const pb::Skeleton& skeleton, std::optional<double> duration_s,
+                  OnFrame&& on_frame) {
+  std::optional<PuppetMapper> mapper;
+  uint32_t mapped_generation = 0;
+  Pose pose;
+  while (!StopRequested()) {
+    auto ev = dev.Next(std::chrono::milliseconds(50));
+    if (!ev) return Fail(ev.error());
+    if (!ev->has_value()) continue;
+    if (std::holds_alternative<EndOfStream>(**ev)) return {};
+    if (auto* lost = std::get_if<DeviceLost>(&**ev)) return Fail(lost->error);
+    const JointFrame& f = std::get<JointFrame>(**ev);
+    if (duration_s && f.t_s > *duration_s) return {};
+    if (!mapper || mapped_generation != f.layout_generation) {
+      const PuppetLayout* layout = dev.joint_layout();
+      if (!layout) continue;
+      auto m = PuppetMapper::Create(skeleton, *layout);
+      if (!m) return Fail(m.error());
+      mapper = std::move(*m);
+      mapped_generation = f.layout_generation;
+    }
+    if (!mapper->Apply(f.frame, &pose)) continue;
+    on_frame(f, pose);
+  }
+  return {};
+}
+
+std::string FaultSummary(const DeviceStats& s) {
+  const PuppetDecoderStats& d = s.decoder;
+  const uint64_t faults = d.malformed_reports + d.unknown_reports + d.out_of_range +
+                          d.incomplete_frames + d.before_directory;
+  if (faults == 0) return "no faults";
+  return std::to_string(d.malformed_reports) + " malformed, " +
+         std::to_string(d.unknown_reports) + " unknown, " + std::to_string(d.out_of_range) +
+         " out-of-range reports; " + std::to_string(d.incomplete_frames) +
+         " incomplete frames; " + std::to_string(d.before_directory) +
+         " frames before the joint directory";
+}
+
+}  // namespace
+
+int CmdReplay(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
+  OptionSpec spec{{"--skeleton", "--speed"}, {"--fast", "--jsonl", "--help"}, 1};
+  auto args = Args::Parse("replay", argv, spec);
+  if (!args) return Report(err, "replay", args.error(), kExitUsage);
+  if (args->Has("--help")) {
+    out << kReplayHelp;
+    return kExitOk;
+  }
+  if (args->positional().empty()) {
+    err << "posebridge replay: name a recording or device URI (see: posebridge replay --help)\n";
+    return kExitUsage;
+  }
+  auto stream = PickStream(*args, args->positional()[0], false);
+  if (!stream) return Report(err, "replay", stream.error(), kExitUsage);
+  auto skel = LoadSkeleton(args->GetOr("--skeleton", "default"));
+  if (!skel) return Report(err, "replay", skel.error());
+  SteadyClock clock;
+  InstallStopHandler();
+  auto dev = OpenDevice(stream->uri, clock, stream->replay);
+  if (!dev) return Report(err, "replay", dev.error());
+  const bool jsonl = args->Has("--jsonl");
+  std::vector<Transform> models(static_cast<size_t>(skel->num_joints()));
+  uint64_t poses = 0, presses = 0;
+  double last_t = 0.0;
+  auto ended = Pump(**dev, *skel, std::nullopt, [&](const JointFrame& f, const Pose& pose) {
+    if (jsonl) WriteJsonLine(out, PoseLine(*skel, pose, f.t_s, static_cast<int64_t>(poses), models));
+    ++poses;
+    if (f.buttons_pressed & puppet::kButtonCapture) ++presses;
+    last_t = f.t_s;
+  });
+  out.flush();
+  if (!ended) return Report(err, "replay", ended.error());
+  if (!jsonl) {
+    out << (*dev)->info().name << " (" << stream->uri << "): " << poses << " poses over "
+        << last_t << " s, " << presses << " capture presses, "
+        << FaultSummary((*dev)->stats()) << '\n';
+  }
+  return kExitOk;
+}
+
+int CmdRecord(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
+  OptionSpec spec{{"--device", "-o", "--duration"}, {"--help"}, 0};
+  auto args = Args::Parse("record", argv, spec);
+  if (!args) return Report(err, "record", args.error(), kExitUsage);
+  if (args->Has("--help")) {
+    out << kRecordHelp;
+    return kExitOk;
+  }
+  if (!args->Has("--device") || !args->Has("-o")) {
+    err << "posebridge record: needs --device URI and -o FILE (see: posebridge record --help)\n";
+    return kExitUsage;
+  }
+  auto duration = args->GetDouble("--duration");
+  if (!duration) return Report(err, "record", duration.error(), kExitUsage);
+  auto stream = PickStream(*args, *args->Get("--device"), true);
+  if (!stream) return Report(err, "record", stream.error(), kExitUsage);
+  if (stream->is_hardware && !duration->has_value()) {
+    err << "posebridge record: recording until Ctrl-C\n";
+  }
+  SteadyClock clock;
+  InstallStopHandler();
+  auto dev = OpenDevice(stream->uri, clock, stream->replay);
+  if (!dev) return Report(err, "record", dev.error());
+  HidRecordedDevice rec_dev;
+  const DeviceInfo& info = (*dev)->info();
+  rec_dev.name = info.name;
+  rec_dev.phys = info.phys;
+  rec_dev.vendor_id = info.vendor_id;
+  rec_dev.product_id = info.product_id;
+  const auto desc = (*dev)->report_descriptor();
+  rec_dev.report_descriptor.assign(desc.begin(), desc.end());
+  bool over = false;
+  (*dev)->SetReportTap([&](double t_s, std::span<const uint8_t> report) {
+    if (*duration && t_s > **duration) {
+      over = true;
+      return;
+    }
+    rec_dev.reports.push_back(
+        {static_cast<int64_t>(std::llround(t_s * 1e6)), {report.begin(), report.end()}});
+  });
+  Error lost;
+  bool was_lost = false;
+  while (!StopRequested() && !over) {
+    auto ev = (*dev)->Next(std::chrono::milliseconds(50));
+    if (!ev) return Report(err, "record", ev.error());
+    if (!ev->has_value()) continue;
+    if (std::holds_alternative<EndOfStream>(**ev)) break;
+    if (auto* l = std::get_if<DeviceLost>(&**ev)) {
+      lost = l->error;
+      was_lost = true;
+      break;
+    }
+  }
+  HidRecording rec;
+  rec.devices.push_back(std::move(rec_dev));
+  const std::string path = *args->Get("-o");
+  if (auto d = EnsureParentDir(path); !d) return Report(err, "record", d.error());
+  if (auto saved = SaveHidRecording(path, rec); !saved) return Report(err, "record", saved.error());
+  out << "wrote " << path << " (" << rec.devices[0].reports.size() << " reports)\n";
+  if (was_lost) return Report(err, "record", lost);
+  return kExitOk;
+}
+
+int CmdCapture(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
+  OptionSpec spec{{"--device", "--replay", "-o", "--annotation", "--video", "--track", "--element", "--at",
+                   "--video-offset", "--fps", "--collada", "--skeleton", "--speed", "--duration"},
+                  {"--on-button", "--fast", "--json", "--help"},
+                  0};
+  auto args = Args::Parse("capture", argv, spec);
+  if (!args) return Report(err, "capture", args.error(), kExitUsage);
+  if (args->Has("--help")) {
+    out << kCaptureHelp;
+    return kExitOk;
+  }
+  auto usage = [&](const std::string& m) {
+    err << "posebridge capture: " << m << " (see: posebridge capture --help)\n";
+    return kExitUsage;
+  };
+  if (!args->Has("-o")) return usage("needs -o OUT.anvil");
+  if (args->Has("--device") && args->Has("--replay")) return usage("--device and --replay exclude each other");
+  if (args->Has("--at") && args->Has("--on-button")) return usage("--at and --on-button exclude each other");
+  std::string uri = "sim:virtual-puppet";
+  if (auto d = args->Get("--device")) uri = *d;
+  if (auto r = args->Get("--replay")) uri = "replay:" + *r;
+  auto stream = PickStream(*args, uri, true);
+  if (!stream) return usage(stream.error().message);
+  auto fps = args->GetDouble("--fps");
+  auto offset = args->GetDouble("--video-offset");
+  auto duration = args->GetDouble("--duration");
+  auto element_arg = args->GetInt("--element");
+  for (const auto* r : {&fps, &offset, &duration}) {
+    if (!*r) return usage(r->error().message);
+  }
+  if (!element_arg) return usage(element_arg.error().message);
+  const double fps_v = fps->value_or(25.0);
+  if (!(fps_v > 0.0)) return usage("--fps must be > 0");
+  const double offset_s = offset->value_or(0.0);
+  std::vector<double> at;
+  if (auto a = args->Get("--at")) {
+    auto list = ParseDoubleList("--at", *a);
+    if (!list) return usage(list.error().message);
+    at = std::move(*list);
+    std::sort(at.begin(), at.end());
+  }
+  const std::string track = args->GetOr("--track", "gesture");
+  const std::string skeleton_name = args->GetOr("--skeleton", "default");
+  auto skel = LoadSkeleton(skeleton_name);
+  if (!skel) return Report(err, "capture", skel.error());
+
+  // Load the annotation first: a bad input file must fail before a session.
+  const std::string out_path = *args->Get("-o");
+  std::optional<AnvilAnnotation> doc;
+  std::string spec_path;
+  if (auto in = args->Get("--annotation")) {
+    auto loaded = AnvilAnnotation::Load(*in);
+    if (!loaded) return Report(err, "capture", loaded.error());
+    doc = std::move(*loaded);
+  } else {
+    std::filesystem::path p(out_path);
+    spec_path = (p.parent_path() / (p.stem().string() + ".spec.xml")).string();
+    doc = AnvilAnnotation::Create(p.stem().string() + ".spec.xml", args->GetOr("--video", ""));
+  }
+
+  SteadyClock clock;
+  InstallStopHandler();
+  auto dev = OpenDevice(stream->uri, clock, stream->replay);
+  if (!dev) return Report(err, "capture", dev.error());
+
+  KeyPoseTrack keys;
+  std::vector<std::string> problems;
+  auto add_key = [&](double time_s, const Pose& pose) {
+    KeyPose k{time_s, static_cast<int64_t>(std::llround(time_s * fps_v)), pose};
+    if (auto r = keys.Insert(*skel, std::move(k)); !r) problems.push_back(r.error().message);
+  };
+  // --at: the pose of the frame nearest to each requested time.
+  size_t next_at = 0;
+  std::optional<std::pair<double, Pose>> previous;
+  auto ended = Pump(**dev, *skel, *duration, [&](const JointFrame& f, const Pose& pose) {
+    const double t = offset_s + f.t_s;
+    if (at.empty()) {
+      if (f.buttons_pressed & puppet::kButtonCapture) add_key(t, pose);
+      return;
+    }
+    while (next_at < at.size() && at[next_at] <= t) {
+      const bool use_prev = previous && (at[next_at] - previous->first) < (t - at[next_at]);
+      add_key(at[next_at], use_prev ? previous->second : pose);
+      ++next_at;
+    }
+    previous = std::make_pair(t, pose);
+  });
+  if (!at.empty() && previous) {
+    // Times after the last frame take its pose when within half a second.
+    for (; next_at < at.size() && at[next_at] <= previous->first + 0.5; ++next_at) {
+      add_key(at[next_at], previous->second);
+    }
+  }
+  const bool lost = !ended.has_value();
+  if (lost) err << "posebridge capture: " << ended.error().ToString() << '\n';
+  for (const std::string& p : problems) err << "posebridge capture: " << p << '\n';
+  if (!at.empty() && next_at < at.size()) {
+    err << "posebridge capture: " << (at.size() - next_at)
+        << " --at time(s) lie after the end of the session, from " << at[next_at] << " s\n";
+  }
+  if (keys.empty()) {
+    err << "posebridge capture: no key pose was captured"
+        << (at.empty() ? " (the capture button was never pressed)" : "")
+        << "; nothing was written\n";
+    return kExitFailure;
+  }
+
+  // Into the annotation: a new element spanning the keys, or the named one.
+  int64_t element = 0;
+  bool element_exists = false;
+  for (const AnvilTrackInfo& t : doc->Tracks()) {
+    if (t.name != track) continue;
+    for (const AnvilElementInfo& e : t.elements) {
+      element = std::max(element, e.index + 1);
+      if (element_arg->has_value() && e.index == **element_arg) element_exists = true;
+    }
+  }
+  if (element_arg->has_value()) element = **element_arg;
+  const double first = keys.keys().front().time_s, last = keys.keys().back().time_s;
+  if (element_exists) {
+    auto existing = doc->ReadKeyPoses(*skel, track, element);
+    if (existing) {
+      for (const KeyPose& k : existing->keys()) {
+        const bool replaced = std::any_of(keys.keys().begin(), keys.keys().end(),
+                                          [&](const KeyPose& n) { return n.time_s == k.time_s; });
+        if (!replaced) (void)keys.Insert(*skel, k);
+      }
+    } else if (existing.error().code != ErrorCode::kNotFound) {
+      return Report(err, "capture", existing.error());
+    }
+  } else if (auto added = doc->AddElement(track, element, first, last); !added) {
+    return Report(err, "capture", added.error());
+  }
+  if (auto w = doc->WriteKeyPoses(*skel, track, element, keys); !w) {
+    return Report(err, "capture", w.error());
+  }
+  for (const std::string& p : {out_path, args->GetOr("--collada", "")}) {
+    if (auto d = EnsureParentDir(p); !d) return Report(err, "capture", d.error());
+  }
+  if (!spec_path.empty()) {
+    if (auto s = AnvilSpec::MakePoseSpec(track, skeleton_name).Save(spec_path); !s) {
+      return Report(err, "capture", s.error());
+    }
+  }
+  if (auto s = doc->Save(out_path); !s) return Report(err, "capture", s.error());
+  std::optional<std::string> collada = args->Get("--collada");
+  if (collada) {
+    ColladaExportOptions opts;
+    opts.fps = fps_v;
+    opts.source_comment = out_path + " track '" + track + "' element " + std::to_string(element);
+    if (auto s = SaveColladaAnimation(*collada, *skel, keys, opts); !s) {
+      return Report(err, "capture", s.error());
+    }
+  }
+
+  if (args->Has("--json")) {
+    Json j;
+    j["device"] = stream->uri;
+    j["annotation"] = out_path;
+    if (!spec_path.empty()) j["spec"] = spec_path;
+    if (collada) j["collada"] = *collada;
+    j["track"] = track;
+    j["element"] = element;
+    Json times = Json::array();
+    for (const KeyPose& k : keys.keys()) times.push_back({{"t", k.time_s}, {"frame", k.frame}});
+    j["keys"] = std::move(times);
+    j["device_faults"] = FaultSummary((*dev)->stats());
+    out << j.dump(2) << '\n';
+  } else {
+    out << "captured " << keys.size() << " key poses from " << stream->uri << " at";
+    char buf[32];
+    for (const KeyPose& k : keys.keys()) {
+      std::snprintf(buf, sizeof buf, " %.2f", k.time_s);
+      out << buf;
+    }
+    out << " s (" << FaultSummary((*dev)->stats()) << ")\n";
+    out << "wrote " << out_path << " (track '" << track << "', element " << element << ")\n";
+    if (!spec_path.empty()) out << "wrote " << spec_path << " (the ANVIL spec it refers to)\n";
+    if (collada) out << "wrote " << *collada << " (COLLADA 1.4.1 animation at " << fps_v << " fps)\n";
+  }
+  return lost ? kExitFailure : kExitOk;
+}
+
+}  // namespace pb::cli

@@ -1,0 +1,47 @@
+// cli/common.h: what the posebridge subcommands share.
+#pragma once
+
+#include <iosfwd>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/args.h"
+#include "core/animation/pose.h"
+#include "core/math/transform.h"
+#include "core/result.h"
+#include "core/skeleton/skeleton.h"
+
+namespace pb::cli {
+
+using Json = nlohmann::ordered_json;
+
+// Exit codes: 0 success, 1 the work failed (bad file, device), 2 usage.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;
+inline constexpr int kExitUsage = 2;
+
+// "default" -> the default humanoid. COLLADA skeletons are not read yet.
+Result<Skeleton> LoadSkeleton(const std::string& name);
+
+// One pose as a JSON Lines object, the contract of `replay` and `sample`:
+// {"t":s,"frame":n,"joints":{name:[w,x,y,z]},"positions":{name:[x,y,z]}}
+// joints: local rotations; positions: model-space joint positions, metres.
+// `models` is scratch space of num_joints().
+Json PoseLine(const Skeleton& skeleton, const Pose& pose, double t_s, int64_t frame,
+              std::span<Transform> models);
+
+// Writes `json` on one line.
+void WriteJsonLine(std::ostream& out, const Json& json);
+
+// Creates the parent directories of an output file, as `mkdir -p` would.
+Result<void> EnsureParentDir(const std::string& path);
+
+// Set by SIGINT/SIGTERM while a stream runs; streams stop and save.
+bool StopRequested();
+void InstallStopHandler();
+
+}  // namespace pb::cli

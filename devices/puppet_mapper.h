@@ -1,0 +1,45 @@
+// devices/puppet_mapper.h: puppet joint angles -> skeleton pose (FK input).
+//
+// Binds a puppet's joints to a skeleton's joints by name once, then turns
+// each frame's per-DOF angles into local joint rotations:
+//   local = rest_rotation * R(axis_1, a_1) * R(axis_2, a_2) * ...
+// with the DOFs in the order the device declares them (intrinsic), which is
+// the puppet profile's rule. Skeleton joints the puppet lacks keep their rest
+// rotation; the root translation stays at rest (puppets sense angles only).
+//
+// Thread safety: const after Create(); Apply() may run on any one thread.
+#pragma once
+
+#include <vector>
+
+#include "core/animation/pose.h"
+#include "core/result.h"
+#include "core/skeleton/skeleton.h"
+#include "protocols/puppet/puppet_decoder.h"
+#include "protocols/puppet/puppet_profile.h"
+
+namespace pb {
+
+class PuppetMapper {
+ public:
+  // Fails with kNotFound when a puppet joint has no skeleton joint of the
+  // same name (the message lists it), and with kInvalidArgument when the
+  // layout has no names yet.
+  static Result<PuppetMapper> Create(const Skeleton& skeleton,
+                                     const PuppetLayout& layout);
+
+  // Writes the frame's pose into `pose` (resized to the skeleton). Returns
+  // false when the frame does not fit the layout.
+  bool Apply(const PuppetFrame& frame, Pose* pose) const;
+
+ private:
+  struct Dof {
+    int skeleton_joint;
+    DofAxis axis;
+  };
+  const Skeleton* skeleton_ = nullptr;
+  std::vector<Dof> dofs_;
+  std::vector<Quat> rest_;
+};
+
+}  // namespace pb

@@ -1,0 +1,87 @@
+#include "simulators/hid_replay_device.h"
+
+#include <cstdio>
+
+namespace pb {
+
+Result<std::unique_ptr<HidReplayDevice>> HidReplayDevice::Create(
+    HidRecording recording, std::string uri, Clock& clock, ReplayOptions options) {
+  if (!(options.speed > 0.0)) {
+    return Fail(ErrorCode::kInvalidArgument, "replay speed must be > 0");
+  }
+  std::string reasons;
+  for (HidRecordedDevice& dev : recording.devices) {
+    auto decoder = PuppetDecoder::Create(dev.report_descriptor);
+    if (!decoder) {
+      reasons += "\n  device " + std::to_string(dev.device_number) + " (" + dev.name +
+                 "): " + decoder.error().message;
+      continue;
+    }
+    auto device = std::unique_ptr<HidReplayDevice>(
+        new HidReplayDevice(std::move(dev), std::move(*decoder), clock, options));
+    device->info_.uri = std::move(uri);
+    return device;
+  }
+  return Fail(ErrorCode::kUnsupported, "the recording holds no posebridge puppet:" + reasons);
+}
+
+HidReplayDevice::HidReplayDevice(HidRecordedDevice device, PuppetDecoder decoder,
+                                 Clock& clock, ReplayOptions options)
+    : device_(std::move(device)),
+      decoder_(std::move(decoder)),
+      clock_(clock),
+      options_(options) {
+  info_.name = device_.name;
+  info_.phys = device_.phys;
+  info_.kind = "puppet";
+  info_.vendor_id = device_.vendor_id;
+  info_.product_id = device_.product_id;
+}
+
+const PuppetLayout* HidReplayDevice::joint_layout() const {
+  return decoder_.directory_complete() ? &decoder_.layout() : nullptr;
+}
+
+DeviceStats HidReplayDevice::stats() const {
+  return DeviceStats{decoder_.stats(), events_};
+}
+
+Result<std::optional<DeviceEvent>> HidReplayDevice::Next(
+    std::chrono::microseconds timeout) {
+  if (!start_clock_s_) start_clock_s_ = clock_.NowS();
+  const double t0_us =
+      device_.reports.empty() ? 0.0 : static_cast<double>(device_.reports.front().time_us);
+  while (next_report_ < device_.reports.size()) {
+    const HidRecordedReport& r = device_.reports[next_report_];
+    const double t_s = (static_cast<double>(r.time_us) - t0_us) * 1e-6;
+    if (!options_.fast) {
+      const double release = *start_clock_s_ + t_s / options_.speed;
+      const double deadline = clock_.NowS() + static_cast<double>(timeout.count()) * 1e-6;
+      if (release > deadline) {
+        clock_.SleepUntilS(deadline);
+        return std::nullopt;
+      }
+      clock_.SleepUntilS(release);
+    }
+    ++next_report_;
+    if (tap_) tap_(t_s, r.bytes);
+    auto frame = decoder_.Feed(r.bytes);
+    if (decoder_.directory_complete() && !had_directory_) {
+      ++generation_;
+      had_directory_ = true;
+    }
+    if (!frame || !frame->has_value()) continue;  // counted by the decoder
+    JointFrame jf;
+    jf.t_s = t_s;
+    jf.seq = seq_++;
+    jf.layout_generation = generation_;
+    jf.frame = std::move(**frame);
+    jf.buttons_pressed = jf.frame.buttons & ~last_buttons_;
+    last_buttons_ = jf.frame.buttons;
+    ++events_;
+    return DeviceEvent{std::move(jf)};
+  }
+  return DeviceEvent{EndOfStream{}};
+}
+
+}  // namespace pb

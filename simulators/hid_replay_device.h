@@ -1,0 +1,65 @@
+// simulators/hid_replay_device.h: a recorded puppet, played back.
+//
+// Plays the reports of a hid-recorder recording through the same puppet
+// decoder a real device uses, as an InputDevice. Pacing comes from the
+// injected Clock: at `speed` 1 each report is released at its recorded time
+// after the first Next() call; `fast` releases everything at once (tests,
+// batch capture). With a FakeClock, paced playback is deterministic and
+// instant.
+//
+// Corrupt reports are counted (stats().decoder) and skipped; they never
+// become frames. Thread safety: one thread.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "core/time.h"
+#include "devices/input_device.h"
+#include "protocols/hid/hid_recording.h"
+
+namespace pb {
+
+struct ReplayOptions {
+  double speed = 1.0;   // > 0; 2 plays twice as fast
+  bool fast = false;    // no pacing at all
+};
+
+class HidReplayDevice final : public InputDevice {
+ public:
+  // Plays the first device of `recording` that is a posebridge puppet.
+  // Fails (kUnsupported) when none is, with the decoder's reason.
+  static Result<std::unique_ptr<HidReplayDevice>> Create(
+      HidRecording recording, std::string uri, Clock& clock,
+      ReplayOptions options = {});
+
+  const DeviceInfo& info() const override { return info_; }
+  Result<std::optional<DeviceEvent>> Next(std::chrono::microseconds timeout) override;
+  const PuppetLayout* joint_layout() const override;
+  uint32_t layout_generation() const override { return generation_; }
+  DeviceStats stats() const override;
+  std::span<const uint8_t> report_descriptor() const override {
+    return device_.report_descriptor;
+  }
+  void SetReportTap(ReportTap tap) override { tap_ = std::move(tap); }
+
+ private:
+  HidReplayDevice(HidRecordedDevice device, PuppetDecoder decoder, Clock& clock,
+                  ReplayOptions options);
+
+  HidRecordedDevice device_;
+  PuppetDecoder decoder_;
+  Clock& clock_;
+  ReplayOptions options_;
+  DeviceInfo info_;
+  size_t next_report_ = 0;
+  std::optional<double> start_clock_s_;
+  uint64_t seq_ = 0;
+  uint64_t events_ = 0;
+  uint32_t generation_ = 0;
+  bool had_directory_ = false;
+  uint32_t last_buttons_ = 0;
+  ReportTap tap_;
+};
+
+}  // namespace pb

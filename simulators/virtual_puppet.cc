@@ -1,0 +1,150 @@
+#include "simulators/virtual_puppet.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace pb {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr int kButtonHoldFrames = 3;
+
+}  // namespace
+
+Result<std::vector<double>> EvaluatePuppetScript(const PuppetSpec& spec,
+                                                 const PuppetScript& script,
+                                                 double t_s) {
+  // Per-key DOF vectors, then linear interpolation.
+  auto key_vector = [&](const PuppetScriptKey& k) -> Result<std::vector<double>> {
+    std::vector<double> v;
+    for (const auto& [name, angles] : k.angles_rad) {
+      auto it = std::find_if(spec.joints.begin(), spec.joints.end(),
+                             [&](const PuppetJointSpec& j) { return j.name == name; });
+      if (it == spec.joints.end()) {
+        return Fail(ErrorCode::kInvalidArgument,
+                    "puppet script: unknown joint '" + name + "'");
+      }
+      if (angles.size() != it->dofs.size()) {
+        return Fail(ErrorCode::kInvalidArgument,
+                    "puppet script: joint '" + name + "' has " +
+                        std::to_string(it->dofs.size()) + " DOFs, the key gives " +
+                        std::to_string(angles.size()));
+      }
+    }
+    for (const PuppetJointSpec& j : spec.joints) {
+      auto it = k.angles_rad.find(j.name);
+      for (size_t d = 0; d < j.dofs.size(); ++d) {
+        v.push_back(it == k.angles_rad.end() ? 0.0 : it->second[d]);
+      }
+    }
+    return v;
+  };
+  if (script.keys.empty()) {
+    return Fail(ErrorCode::kInvalidArgument, "puppet script has no key");
+  }
+  size_t hi = 0;
+  while (hi < script.keys.size() && script.keys[hi].t_s < t_s) ++hi;
+  std::vector<double> out;
+  if (hi == 0 || hi == script.keys.size()) {
+    auto v = key_vector(script.keys[hi == 0 ? 0 : hi - 1]);
+    if (!v) return v;
+    out = std::move(*v);
+  } else {
+    auto a = key_vector(script.keys[hi - 1]);
+    if (!a) return a;
+    auto b = key_vector(script.keys[hi]);
+    if (!b) return b;
+    const double t0 = script.keys[hi - 1].t_s, t1 = script.keys[hi].t_s;
+    const double u = (t_s - t0) / (t1 - t0);
+    out.resize(a->size());
+    for (size_t i = 0; i < out.size(); ++i) out[i] = (*a)[i] + u * ((*b)[i] - (*a)[i]);
+  }
+  size_t i = 0;
+  for (const PuppetJointSpec& j : spec.joints) {
+    for (const PuppetDofSpec& d : j.dofs) {
+      out[i] = std::clamp(out[i], d.min_deg * kDeg, d.max_deg * kDeg);
+      ++i;
+    }
+  }
+  return out;
+}
+
+uint32_t ScriptButtonsAt(const PuppetScript& script, double t_s) {
+  const double hold = kButtonHoldFrames / script.rate_hz;
+  for (double press : script.capture_presses_s) {
+    // Half a frame of slack so a press scheduled on a frame time lands on it.
+    const double eps = 0.5 / script.rate_hz;
+    if (t_s >= press - eps && t_s < press + hold - eps) return puppet::kButtonCapture;
+  }
+  return 0;
+}
+
+Result<HidRecording> RecordVirtualPuppet(const PuppetSpec& spec,
+                                         const PuppetScript& script) {
+  if (!(script.rate_hz > 0.0) || !std::isfinite(script.rate_hz)) {
+    return Fail(ErrorCode::kInvalidArgument, "puppet script rate must be > 0");
+  }
+  auto descriptor = BuildPuppetDescriptor(spec);
+  if (!descriptor) return Fail(descriptor.error());
+  auto parsed = ParseReportDescriptor(*descriptor);
+  if (!parsed) return Fail(parsed.error());
+  auto layout = PuppetLayoutFromDescriptor(*parsed);
+  if (!layout) return Fail(layout.error());
+  auto directory = EncodeDirectoryReports(spec);
+  if (!directory) return Fail(directory.error());
+
+  HidRecordedDevice dev;
+  dev.device_number = 0;
+  dev.name = spec.product;
+  dev.phys = "virtual/posebridge-puppet/" + spec.serial;
+  dev.bus = 3;
+  dev.vendor_id = spec.vendor_id;
+  dev.product_id = spec.product_id;
+  dev.report_descriptor = *descriptor;
+  for (auto& page : *directory) dev.reports.push_back({0, std::move(page)});
+  const auto frames = static_cast<int64_t>(std::floor(script.duration_s * script.rate_hz + 1e-9));
+  for (int64_t k = 0; k <= frames; ++k) {
+    const double t = static_cast<double>(k) / script.rate_hz;
+    auto angles = EvaluatePuppetScript(spec, script, t);
+    if (!angles) return Fail(angles.error());
+    auto reports = EncodePoseReports(*layout, static_cast<uint16_t>(k & 0xFFFF),
+                                     ScriptButtonsAt(script, t), *angles);
+    if (!reports) return Fail(reports.error());
+    const auto t_us = static_cast<int64_t>(std::llround(t * 1e6));
+    for (auto& r : *reports) dev.reports.push_back({t_us, std::move(r)});
+  }
+  HidRecording rec;
+  rec.devices.push_back(std::move(dev));
+  return rec;
+}
+
+PuppetScript WaveScript() {
+  PuppetScript s;
+  s.rate_hz = 50.0;
+  s.duration_s = 4.0;
+  auto key = [](double t, double sh_z, double sh_x, double elbow, double head_y,
+                double waist_y) {
+    PuppetScriptKey k;
+    k.t_s = t;
+    // Ball joints list Z, Y, X (DefaultPuppetSpec).
+    k.angles_rad["l_shoulder"] = {sh_z * kDeg, 0.0, sh_x * kDeg};
+    k.angles_rad["l_elbow"] = {elbow * kDeg};
+    k.angles_rad["head"] = {0.0, head_y * kDeg, 0.0};
+    k.angles_rad["waist"] = {0.0, waist_y * kDeg, 0.0};
+    k.angles_rad["r_shoulder"] = {-8.0 * kDeg, 0.0, 0.0};
+    return k;
+  };
+  s.keys = {
+      key(0.0, 0, 0, 0, 0, 0),
+      key(1.0, 95, -10, -30, 15, 5),
+      key(1.8, 120, -20, -80, 25, 10),
+      key(2.6, 100, -15, -40, 10, 5),
+      key(3.4, 130, -25, -95, -10, -5),
+      key(4.0, 20, 0, -10, 0, 0),
+  };
+  s.capture_presses_s = {1.0, 1.8, 2.6, 3.4};
+  return s;
+}
+
+}  // namespace pb

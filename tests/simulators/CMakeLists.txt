@@ -1,0 +1,1 @@
+pb_add_test(virtual_puppet_test SOURCES virtual_puppet_test.cc LIBS pb_simulators LABELS replay)
