@@ -9,6 +9,7 @@ add_library(pb_core
   kinematics/forward_kinematics.cc
   animation/key_pose_track.cc
   formats/collada_writer.cc
+  formats/anvil_spec.cc formats/anvil_annotation.cc formats/internal/anvil_xml.cc
 )
 target_include_directories(pb_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pb_core PUBLIC Eigen3::Eigen tl::expected PRIVATE pugixml::pugixml)

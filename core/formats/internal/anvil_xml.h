@@ -1,0 +1,85 @@
+// core/formats/internal/anvil_xml.h: helpers shared by the ANVIL spec and
+// annotation readers/writers. Private to core/formats; not a public header.
+//
+// ANVIL writes UTF-8 or UTF-16 (with a BOM, CRLF line ends on Windows) and its
+// specs are often ISO-8859-1. We transcode every input to UTF-8 ourselves
+// before pugixml sees it, so that pugixml's node offsets index one UTF-8
+// buffer that we keep for line/column reporting, and we transcode back on
+// output (TextEncoding remembers how).
+//
+// Numbers: FormatDouble writes the shortest text that reads back to the same
+// double (std::to_chars without a precision), ParseFiniteDouble reads with
+// std::from_chars; together they round-trip bit for bit.
+//
+// Thread safety: pure functions.
+#pragma once
+
+#include <cstdint>
+#include <pugixml.hpp>
+#include <string>
+#include <string_view>
+
+#include "core/result.h"
+
+namespace pb::anvil_internal {
+
+// How a file's bytes were encoded, so we can write them back the same way.
+struct TextEncoding {
+  enum class Kind { kUtf8, kUtf16Be, kUtf16Le, kLatin1 };
+  Kind kind = Kind::kUtf8;
+  bool bom = false;   // the file started with a byte order mark
+  bool crlf = false;  // the first line end was CRLF
+};
+
+// Detects the encoding (BOM, UTF-16 without BOM from "<" bytes, else the
+// XML declaration's encoding= for ISO-8859-1, else UTF-8) and returns the
+// text as UTF-8 without a BOM. Line ends are left as they are. Fails with
+// kParse on malformed UTF-16 and kUnsupported on an encoding we do not read.
+Result<std::string> DecodeToUtf8(std::string_view bytes, TextEncoding* encoding,
+                                 const std::string& file_for_errors);
+
+// The reverse: "\n" becomes "\r\n" when encoding.crlf, then UTF-8 becomes
+// the target encoding (with its BOM when encoding.bom). Code points that
+// ISO-8859-1 cannot hold are written as character references (&#x2192;).
+std::string EncodeFromUtf8(std::string_view utf8, const TextEncoding& encoding);
+
+// pugixml options for documents we keep and write back.
+inline constexpr unsigned int kParseOptions =
+    pugi::parse_default | pugi::parse_declaration | pugi::parse_comments |
+    pugi::parse_pi | pugi::parse_doctype;
+
+// Parses `utf8` into `doc`; a failure becomes a kParse error with file,
+// line and column.
+Result<void> LoadUtf8(pugi::xml_document* doc, std::string_view utf8,
+                      const std::string& file_for_errors);
+
+// The document as UTF-8, indented by two spaces as ANVIL itself writes it.
+std::string SaveUtf8(const pugi::xml_document& doc);
+
+// Shortest round-trip text of a finite double ("849.76001", "11", "-0").
+std::string FormatDouble(double value);
+
+// Whole-string parses (surrounding XML whitespace allowed). ParseFiniteDouble
+// rejects inf and nan.
+bool ParseFiniteDouble(std::string_view text, double* value);
+bool ParseInt64(std::string_view text, int64_t* value);
+
+// "/annotation/body/track[2]/el[3]/attribute[1]/pose[2]": every element is
+// indexed (1-based) among its same-named siblings, except the root and the
+// head and body sections when they are the only ones of their name.
+std::string ElementPath(pugi::xml_node node);
+
+// Where a parsed node is, for errors: file, line and column from the node's
+// offset in `utf8_source` (nodes added after parsing have no offset and get
+// no line), and its element path.
+Error NodeError(ErrorCode code, std::string message, const std::string& file,
+                std::string_view utf8_source, pugi::xml_node node);
+
+// Whether `node` has a text (pcdata or CDATA) child that is not all
+// whitespace.
+bool HasNonWhitespaceText(pugi::xml_node node);
+
+// ASCII whitespace trimmed from both ends.
+std::string_view TrimXmlSpace(std::string_view text);
+
+}  // namespace pb::anvil_internal
