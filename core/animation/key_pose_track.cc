@@ -26,7 +26,11 @@ Result<size_t> KeyPoseTrack::Insert(const Skeleton& skeleton, KeyPose key) {
                       "' has a rotation of length " + std::to_string(q.norm()) +
                       ", not a unit quaternion");
     }
-    q = Canonicalize(q.normalized());
+    // Normalize only what is not already unit to rounding: renormalizing a
+    // unit quaternion can move its last bit, and a key must survive a
+    // write/read cycle through a file bit for bit.
+    if (std::abs(q.squaredNorm() - 1.0) > 1e-14) q.normalize();
+    q = Canonicalize(q);
   }
   if (!key.pose.root_translation_m.allFinite()) {
     return Fail(ErrorCode::kInvalidArgument, "key pose root translation is not finite");

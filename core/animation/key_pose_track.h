@@ -39,7 +39,8 @@ class KeyPoseTrack {
   // Inserts `key`, or replaces the key at exactly the same time. Fails with
   // kInvalidArgument when the pose does not fit `skeleton` (joint count), a
   // rotation is zero, non-finite or not of unit length (within 1e-6), or the
-  // time is not finite. Stored rotations are normalized and canonical (w>=0).
+  // time is not finite. Stored rotations are canonical (w >= 0) and unit
+  // (renormalized only when off by more than rounding).
   Result<size_t> Insert(const Skeleton& skeleton, KeyPose key);
 
   // Removes the key at `index`. Returns false when there is no such key.

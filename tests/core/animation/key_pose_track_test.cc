@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
 
 #include "core/skeleton/default_humanoid.h"
 #include "tests/helpers/gtest_math.h"
@@ -121,6 +122,33 @@ TEST_F(KeyPoseTrackTest, SlerpTakesShortArcAcrossKeysWithOppositeSigns) {
   // The short way between +170 and -170 degrees passes through 180.
   EXPECT_QUAT_NEAR(AxisAngle(Vec3::UnitX(), kPi),
                    track.Sample(skel, 0.5)->local_rotations[elbow()], 1e-9);
+}
+
+}  // namespace
+}  // namespace pb
+
+namespace pb {
+namespace {
+
+TEST(KeyPoseTrack, KeepsAlreadyUnitQuaternionsBitForBit) {
+  const Skeleton skel = DefaultHumanoid();
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n;
+  int changed_by_normalize = 0;
+  for (int i = 0; i < 200; ++i) {
+    const Quat q = Canonicalize(QuatFromWxyz(n(rng), n(rng), n(rng), n(rng)).normalized());
+    if (q.normalized().coeffs() != q.coeffs()) ++changed_by_normalize;
+    KeyPose k{1.0, 25, Pose::Rest(skel)};
+    k.pose.local_rotations[3] = q;
+    KeyPoseTrack track;
+    ASSERT_TRUE(track.Insert(skel, k).has_value());
+    const Quat& stored = track.keys()[0].pose.local_rotations[3];
+    EXPECT_EQ(stored.w(), q.w());
+    EXPECT_EQ(stored.x(), q.x());
+    EXPECT_EQ(stored.y(), q.y());
+    EXPECT_EQ(stored.z(), q.z());
+  }
+  EXPECT_GT(changed_by_normalize, 0) << "the case this guards against occurs";
 }
 
 }  // namespace
