@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Installs posebridge's build dependencies from Debian 12 packages.
+#   scripts/install-deps.sh          build dependencies
+#   scripts/install-deps.sh --test   also the programs the conformance tests
+#                                    run (xmllint, Blender 3.4)
+# Needs root (our machines run as root; elsewhere use sudo). Packages that
+# are already installed are not fetched again.
+set -euo pipefail
+
+packages=(
+  cmake ninja-build g++ pkg-config
+  libeigen3-dev libpugixml-dev libexpected-dev nlohmann-json3-dev
+  libhidapi-dev libusb-1.0-0-dev
+  libgtest-dev libgmock-dev
+)
+if [[ "${1:-}" == "--test" ]]; then
+  packages+=(libxml2-utils blender)
+fi
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]} == 0)); then
+  exit 0
+fi
+if [[ $(id -u) -ne 0 ]]; then
+  echo "install-deps: need root to install: ${missing[*]}" >&2
+  echo "install-deps: run: sudo $0 $*" >&2
+  exit 1
+fi
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
