@@ -265,7 +265,7 @@ std::optional<int32_t> ExtractField(const HidField& field,
   if (end > payload.size() * 8ull) return std::nullopt;
   uint64_t v = 0;
   for (uint64_t bit = start, k = 0; bit < end; ++bit, ++k) {
-    v |= static_cast<uint64_t>((payload[bit / 8] >> (bit % 8)) & 1u) << k;
+    v |= static_cast<uint64_t>((static_cast<unsigned>(payload[bit / 8]) >> (bit % 8)) & 1u) << k;
   }
   if (field.is_signed() && field.bit_size < 64 &&
       (v >> (field.bit_size - 1)) & 1u) {

@@ -1,0 +1,302 @@
+// The posebridge command, end to end: in-process through Run() for output
+// and files, and through the built binary for exit codes and stderr.
+#include "cli/cli.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "core/formats/anvil_annotation.h"
+#include "core/io/file.h"
+#include "core/kinematics/forward_kinematics.h"
+#include "core/skeleton/default_humanoid.h"
+#include "simulators/virtual_puppet.h"
+#include "tests/helpers/gtest_math.h"
+#include "tests/helpers/test_data.h"
+
+namespace pb {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+struct RunResult {
+  int code;
+  std::string out, err;
+};
+
+RunResult RunCli(std::vector<std::string> argv) {
+  std::ostringstream out, err;
+  const int code = cli::Run(argv, out, err);
+  return {code, out.str(), err.str()};
+}
+
+std::vector<nlohmann::json> JsonLines(const std::string& text) {
+  std::vector<nlohmann::json> lines;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) lines.push_back(nlohmann::json::parse(line));
+  return lines;
+}
+
+Quat JsonQuat(const nlohmann::json& j) {
+  return QuatFromWxyz(j[0].get<double>(), j[1].get<double>(), j[2].get<double>(),
+                      j[3].get<double>());
+}
+
+const std::string kExample = testing::SourcePath("examples/virtual-puppet-wave.hid");
+
+TEST(CliReplay, PrintsOnePoseLinePerFrameWithTheScriptedAngles) {
+  const RunResult r = RunCli({"replay", kExample, "--fast", "--jsonl"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto lines = JsonLines(r.out);
+  ASSERT_EQ(lines.size(), 201u);
+  const Skeleton skel = DefaultHumanoid();
+  for (size_t i = 0; i < lines.size(); ++i) {
+    const auto& l = lines[i];
+    ASSERT_EQ(l["frame"].get<int64_t>(), static_cast<int64_t>(i));
+    ASSERT_EQ(l["joints"].size(), 17u);
+    ASSERT_EQ(l["positions"].size(), 17u);
+  }
+  // At t = 1.8 s the script holds the elbow at -80 degrees about X and the
+  // shoulder at Z 120, X -20 (WaveScript's third key).
+  const auto& key = lines[90];
+  EXPECT_DOUBLE_EQ(key["t"].get<double>(), 1.8);
+  EXPECT_QUAT_NEAR(AxisAngle(Vec3::UnitX(), -80 * kDeg), JsonQuat(key["joints"]["l_elbow"]), 1e-6);
+  EXPECT_QUAT_NEAR(AxisAngle(Vec3::UnitZ(), 120 * kDeg) * AxisAngle(Vec3::UnitX(), -20 * kDeg),
+                   JsonQuat(key["joints"]["l_shoulder"]), 1e-6);
+  // Positions are FK of the printed rotations.
+  Pose pose = Pose::Rest(skel);
+  for (int j = 0; j < skel.num_joints(); ++j) {
+    pose.local_rotations[static_cast<size_t>(j)] = JsonQuat(key["joints"][skel.name(j)]);
+  }
+  std::vector<Transform> m(static_cast<size_t>(skel.num_joints()));
+  ASSERT_TRUE(LocalToModel(skel, pose, m));
+  const auto& wrist = key["positions"]["l_wrist"];
+  EXPECT_VEC3_NEAR(m[7].translation_m,
+                   Vec3(wrist[0].get<double>(), wrist[1].get<double>(), wrist[2].get<double>()),
+                   1e-12);
+}
+
+TEST(CliReplay, SummarizesWithoutJsonl) {
+  const RunResult r = RunCli({"replay", kExample, "--fast"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("201 poses"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("4 capture presses"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("no faults"), std::string::npos) << r.out;
+}
+
+TEST(CliRecord, RecordingTheSimulatorWritesTheBundledExample) {
+  const std::string dir = testing::TempDir("cli-record");
+  const RunResult r = RunCli({"record", "--device", "sim:virtual-puppet", "-o", dir + "/wave.hid"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(*ReadFile(dir + "/wave.hid"), *ReadFile(kExample));
+}
+
+TEST(CliCapture, StoresOneKeyPerButtonPressAndExportsCollada) {
+  const std::string dir = testing::TempDir("cli-capture");
+  const RunResult r = RunCli({"capture", "--replay", kExample, "-o", dir + "/out/wave.anvil",
+                           "--collada", dir + "/out/wave.dae", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto report = nlohmann::json::parse(r.out);
+  EXPECT_EQ(report["keys"].size(), 4u);
+  EXPECT_EQ(report["keys"][1]["frame"].get<int64_t>(), 45) << "1.8 s at 25 fps";
+  ASSERT_TRUE(std::filesystem::exists(dir + "/out/wave.dae"));
+  ASSERT_TRUE(std::filesystem::exists(dir + "/out/wave.spec.xml"));
+
+  const Skeleton skel = DefaultHumanoid();
+  auto doc = AnvilAnnotation::Load(dir + "/out/wave.anvil");
+  ASSERT_TRUE(doc.has_value()) << doc.error().ToString();
+  EXPECT_EQ(doc->specification_src(), "wave.spec.xml");
+  auto keys = doc->ReadKeyPoses(skel, "gesture", 0);
+  ASSERT_TRUE(keys.has_value()) << keys.error().ToString();
+  ASSERT_EQ(keys->size(), 4u);
+  const double times[] = {1.0, 1.8, 2.6, 3.4};
+  const double elbow_deg[] = {-30, -80, -40, -95};
+  for (size_t i = 0; i < 4; ++i) {
+    EXPECT_NEAR(keys->keys()[i].time_s, times[i], 1e-9);
+    EXPECT_QUAT_NEAR(AxisAngle(Vec3::UnitX(), elbow_deg[i] * kDeg),
+                     keys->keys()[i].pose.local_rotations[6], 1e-6);
+  }
+}
+
+TEST(CliCapture, AtTimesTakesTheNearestFrameAndAddsTheVideoOffset) {
+  const std::string dir = testing::TempDir("cli-capture-at");
+  const RunResult r = RunCli({"capture", "--replay", kExample, "--at", "11.0,11.805", "--video-offset",
+                           "10", "--track", "hands.left", "-o", dir + "/a.anvil"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto doc = AnvilAnnotation::Load(dir + "/a.anvil");
+  ASSERT_TRUE(doc.has_value());
+  auto keys = doc->ReadKeyPoses(DefaultHumanoid(), "hands.left", 0);
+  ASSERT_TRUE(keys.has_value()) << keys.error().ToString();
+  ASSERT_EQ(keys->size(), 2u);
+  EXPECT_EQ(keys->keys()[0].time_s, 11.0);
+  EXPECT_EQ(keys->keys()[1].time_s, 11.805);
+  EXPECT_EQ(keys->keys()[1].frame, 295);
+  // 11.805 is nearest the frame at device time 1.80 s.
+  EXPECT_QUAT_NEAR(AxisAngle(Vec3::UnitX(), -80 * kDeg), keys->keys()[1].pose.local_rotations[6],
+                   1e-6);
+}
+
+TEST(CliCapture, MergesIntoAnExistingElementAndKeepsTheRestOfTheFile) {
+  const std::string dir = testing::TempDir("cli-capture-merge");
+  const std::string in = dir + "/in.anvil";
+  std::filesystem::copy_file(testing::SourcePath("examples/gestures.anvil"), in);
+  const Skeleton skel = DefaultHumanoid();
+  auto before = AnvilAnnotation::Load(in);
+  ASSERT_TRUE(before.has_value());
+  const auto old_keys = before->ReadKeyPoses(skel, "gesture", 0);
+  ASSERT_TRUE(old_keys.has_value());
+  const RunResult r = RunCli({"capture", "--replay", kExample, "--annotation", in, "--element", "0",
+                           "--at", "3.9", "-o", dir + "/out.anvil"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto after = AnvilAnnotation::Load(dir + "/out.anvil");
+  ASSERT_TRUE(after.has_value());
+  auto merged = after->ReadKeyPoses(skel, "gesture", 0);
+  ASSERT_TRUE(merged.has_value());
+  EXPECT_EQ(merged->size(), old_keys->size() + 1);
+  // Element 1 is untouched.
+  EXPECT_EQ(after->ReadKeyPoses(skel, "gesture", 1)->size(),
+            before->ReadKeyPoses(skel, "gesture", 1)->size());
+  EXPECT_EQ(*ReadFile(in), *ReadFile(testing::SourcePath("examples/gestures.anvil")))
+      << "the input annotation is not modified";
+}
+
+TEST(CliCapture, WritesNothingWhenNoKeyWasCaptured) {
+  const std::string dir = testing::TempDir("cli-capture-none");
+  const RunResult r = RunCli({"capture", "--replay", kExample, "--duration", "0.5", "-o",
+                           dir + "/none.anvil"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("capture button was never pressed"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/none.anvil"));
+}
+
+TEST(CliCapture, ReportsAtTimesAfterTheSession) {
+  const std::string dir = testing::TempDir("cli-capture-late");
+  const RunResult r =
+      RunCli({"capture", "--replay", kExample, "--at", "2,50", "-o", dir + "/late.anvil"});
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.err.find("after the end of the session, from 50 s"), std::string::npos) << r.err;
+}
+
+TEST(CliSample, InterpolatesTheExampleAnnotationPerVideoFrame) {
+  const RunResult r = RunCli({"sample", testing::SourcePath("examples/gestures.anvil"), "--track",
+                           "gesture", "--element", "0", "--fps", "25", "--jsonl"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto lines = JsonLines(r.out);
+  const Skeleton skel = DefaultHumanoid();
+  auto doc = AnvilAnnotation::Load(testing::SourcePath("examples/gestures.anvil"));
+  auto keys = doc->ReadKeyPoses(skel, "gesture", 0);
+  ASSERT_TRUE(keys.has_value());
+  const double first = keys->keys().front().time_s, last = keys->keys().back().time_s;
+  ASSERT_EQ(static_cast<int64_t>(lines.size()),
+            static_cast<int64_t>(std::ceil(last * 25)) - static_cast<int64_t>(std::floor(first * 25)) + 1);
+  std::vector<Transform> m(static_cast<size_t>(skel.num_joints()));
+  for (const auto& l : lines) {
+    const double t = l["t"].get<double>();
+    EXPECT_DOUBLE_EQ(t, l["frame"].get<double>() / 25.0);
+    auto pose = keys->Sample(skel, t);
+    ASSERT_TRUE(LocalToModel(skel, *pose, m));
+    const auto& p = l["positions"]["l_wrist"];
+    EXPECT_VEC3_NEAR(m[7].translation_m,
+                     Vec3(p[0].get<double>(), p[1].get<double>(), p[2].get<double>()), 1e-12);
+  }
+}
+
+TEST(CliExport, WritesColladaAndRefusesFormatsThatAreNotThereYet) {
+  const std::string dir = testing::TempDir("cli-export");
+  const std::string anvil = testing::SourcePath("examples/gestures.anvil");
+  RunResult r = RunCli({"export", anvil, "--track", "gesture", "--element", "1", "--collada",
+                     dir + "/g.dae"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(ReadFile(dir + "/g.dae")->rfind("<?xml", 0), 0u);
+  r = RunCli({"export", anvil, "--track", "gesture", "--element", "1", "--eaf", dir + "/g.eaf"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("not supported yet"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(dir + "/g.eaf"));
+}
+
+TEST(CliSkeleton, PrintsTheDefaultHumanoidAsJson) {
+  const RunResult r = RunCli({"skeleton", "default", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["joints"].size(), 17u);
+  EXPECT_EQ(j["joints"][6]["name"], "l_elbow");
+  EXPECT_EQ(j["joints"][6]["parent"], "l_shoulder");
+  EXPECT_TRUE(j["joints"][0]["parent"].is_null());
+  EXPECT_NEAR(j["joints"][7]["rest_model_position"][1].get<double>(), 0.91, 1e-12);
+  EXPECT_EQ(j["chains"][0]["name"], "l_arm");
+  EXPECT_EQ(j["chains"][0]["joints"].size(), 3u);
+}
+
+TEST(CliDevices, ListsTheSimulator) {
+  const RunResult r = RunCli({"devices", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["devices"][0]["uri"], "sim:virtual-puppet");
+}
+
+TEST(CliErrors, BadInputGetsOneClearLineAndANonZeroExit) {
+  struct Case {
+    std::vector<std::string> argv;
+    int code;
+    const char* words;
+  } cases[] = {
+      {{"frobnicate"}, 2, "unknown command 'frobnicate'"},
+      {{"replay", "/no/such/file.hid", "--fast"}, 1, "/no/such/file.hid: no such file"},
+      {{"replay", kExample, "--speed", "0"}, 2, "--speed must be > 0"},
+      {{"replay", kExample, "--bogus"}, 2, "unknown option --bogus for 'replay'"},
+      {{"replay", "evdev:/dev/input/event0"}, 2, "not supported yet"},
+      {{"sample", testing::SourcePath("examples/gestures.anvil"), "--track", "gesture",
+        "--element", "7", "--jsonl"}, 1, "gestures.anvil"},
+      {{"sample", testing::SourcePath("examples/gestures.anvil"), "--track", "gesture",
+        "--element", "x", "--jsonl"}, 2, "not an integer"},
+      {{"capture", "-o", "/tmp/x.anvil", "--fps", "-3"}, 2, "--fps must be > 0"},
+      {{"capture"}, 2, "needs -o"},
+      {{"skeleton", "robot.dae"}, 1, "not supported yet"},
+      {{"ik"}, 1, "not implemented yet"},
+  };
+  for (const Case& c : cases) {
+    const RunResult r = RunCli(c.argv);
+    EXPECT_EQ(r.code, c.code) << c.argv[0] << " " << r.err;
+    EXPECT_NE(r.err.find(c.words), std::string::npos) << "stderr: " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+}
+
+TEST(CliErrors, AReplayOfACorruptFileNamesTheLine) {
+  const std::string dir = testing::TempDir("cli-corrupt");
+  std::string text = *ReadFile(kExample);
+  text.replace(text.find("\nE: "), 4, "\nE: zz");
+  std::ofstream(dir + "/bad.hid") << text;
+  const RunResult r = RunCli({"replay", dir + "/bad.hid", "--fast"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("bad.hid:"), std::string::npos) << r.err;
+}
+
+TEST(CliBinary, ExitCodesAndHelpFromTheRealExecutable) {
+  const std::string bin = std::string(PB_BINARY_DIR) + "/cli/posebridge";
+  ASSERT_TRUE(std::filesystem::exists(bin));
+  const std::string dir = testing::TempDir("cli-binary");
+  auto run = [&](const std::string& args) {
+    const int status = std::system((bin + " " + args + " >" + dir + "/out 2>" + dir + "/err").c_str());
+    return WEXITSTATUS(status);
+  };
+  EXPECT_EQ(run("--help"), 0);
+  EXPECT_NE(ReadFile(dir + "/out")->find("usage: posebridge COMMAND"), std::string::npos);
+  for (const char* cmd : {"capture", "replay", "record", "sample", "export", "skeleton", "devices"}) {
+    EXPECT_EQ(run(std::string(cmd) + " --help"), 0) << cmd;
+    EXPECT_NE(ReadFile(dir + "/out")->find("usage: posebridge"), std::string::npos) << cmd;
+  }
+  EXPECT_EQ(run("replay /no/such.hid"), 1);
+  EXPECT_EQ(*ReadFile(dir + "/err"), "posebridge replay: /no/such.hid: no such file\n");
+  EXPECT_EQ(run(""), 2);
+}
+
+}  // namespace
+}  // namespace pb
