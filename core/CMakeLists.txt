@@ -7,6 +7,7 @@ add_library(pb_core
   skeleton/skeleton.cc
   skeleton/default_humanoid.cc
   kinematics/forward_kinematics.cc
+  kinematics/joint_limits.cc
   animation/key_pose_track.cc
   formats/collada_writer.cc
   formats/anvil_spec.cc formats/anvil_annotation.cc formats/internal/anvil_xml.cc

@@ -8,7 +8,11 @@
 // Proportions are those of a 1.75 m adult standing with the arms hanging,
 // in metres, Y up, facing +Z (so the figure's left is +X). Every rest
 // rotation is the identity, so a joint's local rotation *is* its bend.
-// Chains: "l_arm" (l_shoulder -> l_wrist) and "r_arm" (r_shoulder -> r_wrist).
+// Chains: "l_arm" (l_shoulder -> l_wrist, effector 8 cm past the wrist),
+// "r_arm", "l_leg" (l_hip -> l_ankle) and "r_leg". Every joint but the root
+// has anatomical limits (docs/kinematics/joint-limits.md): 3-DOF balls for
+// spine, neck, head, shoulders, hips and wrists (the wrist's twist is the
+// forearm's pronation), hinges for elbows and knees, a 2-DOF ankle.
 #pragma once
 
 #include <string_view>

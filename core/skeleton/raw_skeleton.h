@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/kinematics/joint_limits.h"
 #include "core/math/transform.h"
 
 namespace pb {
@@ -20,6 +21,9 @@ struct RawJoint {
   // Metres; rotation must be a unit quaternion.
   Transform rest_local;
   std::vector<RawJoint> children;
+  // What rotations relative to the rest rotation the joint allows
+  // (core/kinematics/joint_limits.h). Free by default.
+  JointLimit limit = JointLimit::Free();
 };
 
 // A kinematic chain: the joints from `root` down to `tip`, for IK and for
@@ -29,6 +33,9 @@ struct RawChain {
   std::string name;
   std::string root;
   std::string tip;
+  // The end effector, in the tip joint's local frame (metres): what IK
+  // places on a target, e.g. the middle of the hand beyond the wrist.
+  Vec3 effector_offset_m = Vec3::Zero();
 };
 
 struct RawSkeleton {

@@ -25,7 +25,7 @@ RawSkeleton Skeleton::ToRaw() const {
   // Pointers into vectors would dangle as siblings are appended, so build
   // the tree recursively from the flat parent array.
   std::function<RawJoint(int)> make = [&](int j) {
-    RawJoint joint{names_[Index(j)], rest_locals_[Index(j)], {}};
+    RawJoint joint{names_[Index(j)], rest_locals_[Index(j)], {}, limits_[Index(j)]};
     for (int c = j + 1; c < num_joints(); ++c) {
       if (parents_[Index(c)] == j) joint.children.push_back(make(c));
     }
@@ -35,8 +35,8 @@ RawSkeleton Skeleton::ToRaw() const {
     if (parents_[Index(j)] == kNoParent) raw.roots.push_back(make(j));
   }
   for (const Chain& c : chains_) {
-    raw.chains.push_back(
-        {c.name, names_[Index(c.joints.front())], names_[Index(c.joints.back())]});
+    raw.chains.push_back({c.name, names_[Index(c.joints.front())],
+                          names_[Index(c.joints.back())], c.effector_offset_m});
   }
   return raw;
 }
@@ -68,6 +68,7 @@ Result<Skeleton> BuildSkeleton(const RawSkeleton& raw) {
     Transform rest = j.rest_local;
     rest.rotation.normalize();
     s.rest_locals_.push_back(rest);
+    s.limits_.push_back(j.limit);
     s.by_name_.emplace(j.name, index);
     for (const RawJoint& c : j.children) {
       if (!add(c, index)) return false;
@@ -90,7 +91,11 @@ Result<Skeleton> BuildSkeleton(const RawSkeleton& raw) {
                   "invalid skeleton: chain '" + rc.name + "' names unknown joint '" +
                       (root ? rc.tip : rc.root) + "'");
     }
-    Chain chain{rc.name, {}};
+    if (!rc.effector_offset_m.allFinite()) {
+      return Fail(ErrorCode::kInvalidArgument,
+                  "invalid skeleton: chain '" + rc.name + "' has a non-finite effector offset");
+    }
+    Chain chain{rc.name, {}, rc.effector_offset_m};
     for (int j = *tip; j != Skeleton::kNoParent; j = s.parent(j)) {
       chain.joints.push_back(j);
       if (j == *root) break;

@@ -25,6 +25,8 @@ struct Chain {
   std::string name;
   // Joint indices from the chain's root to its tip, parents first.
   std::vector<int> joints;
+  // The end effector in the tip joint's local frame, metres.
+  Vec3 effector_offset_m = Vec3::Zero();
 };
 
 class Skeleton {
@@ -42,6 +44,8 @@ class Skeleton {
   // Rest transforms relative to the parent (model space for roots).
   std::span<const Transform> rest_locals() const { return rest_locals_; }
   std::span<const Chain> chains() const { return chains_; }
+  // Per joint: the allowed rotations relative to the rest rotation.
+  std::span<const JointLimit> limits() const { return limits_; }
 
   const std::string& name(int joint) const { return names_[Index(joint)]; }
   int parent(int joint) const { return parents_[Index(joint)]; }
@@ -60,6 +64,7 @@ class Skeleton {
   std::vector<std::string> names_;
   std::vector<int> parents_;
   std::vector<Transform> rest_locals_;
+  std::vector<JointLimit> limits_;
   std::vector<Chain> chains_;
   std::unordered_map<std::string, int> by_name_;
 };

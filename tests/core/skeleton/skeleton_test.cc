@@ -98,7 +98,7 @@ TEST(Skeleton, ToRawRebuildsTheSameSkeleton) {
     EXPECT_EQ(a.rest_locals()[static_cast<size_t>(j)].translation_m,
               b->rest_locals()[static_cast<size_t>(j)].translation_m);
   }
-  EXPECT_EQ(b->chains().size(), 2u);
+  EXPECT_EQ(b->chains().size(), 4u);
 }
 
 }  // namespace
