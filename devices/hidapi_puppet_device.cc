@@ -66,16 +66,22 @@ class HidapiPuppetDevice final : public InputDevice {
   uint32_t layout_generation() const override { return generation_; }
   DeviceStats stats() const override { return {decoder_.stats(), events_}; }
 
-  // Asks for every page of the directory: SET_FEATURE [0x20, page] selects
-  // a page, GET_FEATURE returns it (docs/protocols/puppet-hid.md).
+  // Asks for every page of the directory: a SET_FEATURE of the directory
+  // report (64 bytes: ID, page, zeros) selects a page, GET_FEATURE returns
+  // it (docs/protocols/puppet-hid.md). A device that cannot select pages
+  // still answers GET_FEATURE with page 0; one that answers nothing sends
+  // its directory as an input report instead.
   void RequestDirectory() {
-    unsigned char buf[1 + puppet::kReportPayloadBytes] = {puppet::kDirectoryReportId};
+    unsigned char buf[1 + puppet::kReportPayloadBytes] = {};
     for (unsigned page = 0, pages = 1; page < pages && page < 255; ++page) {
-      unsigned char select[2] = {puppet::kDirectoryReportId, static_cast<unsigned char>(page)};
-      if (page > 0) hid_send_feature_report(dev_.get(), select, sizeof select);
+      unsigned char select[1 + puppet::kReportPayloadBytes] = {};
+      select[0] = puppet::kDirectoryReportId;
+      select[1] = static_cast<unsigned char>(page);
+      const bool selected = hid_send_feature_report(dev_.get(), select, sizeof select) >= 0;
+      if (!selected && page > 0) return;
       buf[0] = puppet::kDirectoryReportId;
       const int n = hid_get_feature_report(dev_.get(), buf, sizeof buf);
-      if (n <= 0) return;  // the device will send the Input directory instead
+      if (n <= 0) return;
       directory_pages_.emplace_back(buf, buf + n);
       (void)decoder_.Feed(std::span<const uint8_t>(buf, static_cast<size_t>(n)));
       pages = buf[2];
@@ -118,10 +124,7 @@ class HidapiPuppetDevice final : public InputDevice {
 
  private:
   void Touch() {
-    if (decoder_.directory_complete() && !had_directory_) {
-      ++generation_;
-      had_directory_ = true;
-    }
+    generation_ = decoder_.directory_generation();
   }
 
   HidDevicePtr dev_;
@@ -135,7 +138,6 @@ class HidapiPuppetDevice final : public InputDevice {
   std::optional<DeviceLost> lost_;
   uint64_t seq_ = 0, events_ = 0;
   uint32_t generation_ = 0, last_buttons_ = 0;
-  bool had_directory_ = false;
 };
 
 Result<void> InitHidapi() {

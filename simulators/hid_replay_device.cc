@@ -66,10 +66,7 @@ Result<std::optional<DeviceEvent>> HidReplayDevice::Next(
     ++next_report_;
     if (tap_) tap_(t_s, r.bytes);
     auto frame = decoder_.Feed(r.bytes);
-    if (decoder_.directory_complete() && !had_directory_) {
-      ++generation_;
-      had_directory_ = true;
-    }
+    generation_ = decoder_.directory_generation();
     if (!frame || !frame->has_value()) continue;  // counted by the decoder
     JointFrame jf;
     jf.t_s = t_s;

@@ -57,7 +57,6 @@ class HidReplayDevice final : public InputDevice {
   uint64_t seq_ = 0;
   uint64_t events_ = 0;
   uint32_t generation_ = 0;
-  bool had_directory_ = false;
   uint32_t last_buttons_ = 0;
   ReportTap tap_;
 };

@@ -20,8 +20,12 @@ class DescriptorWriter {
   DescriptorWriter& StringIndex(uint8_t index) { return Unsigned(0x78, index); }
   DescriptorWriter& LogicalMinimum(int32_t v) { return Signed(0x14, v); }
   DescriptorWriter& LogicalMaximum(int32_t v) { return Signed(0x24, v); }
-  // An unsigned maximum (e.g. 65535 with a minimum of 0).
-  DescriptorWriter& LogicalMaximumUnsigned(uint32_t v) { return Unsigned(0x24, v); }
+  // A non-negative maximum (e.g. 65535 with a minimum of 0), written in an
+  // item size whose sign bit is clear, so that parsers which read every
+  // maximum as signed still see a positive value (0xFFFF takes 4 bytes).
+  DescriptorWriter& LogicalMaximumUnsigned(uint32_t v) {
+    return Data(0x24, v, v <= 0x7F ? 1 : v <= 0x7FFF ? 2 : 4);
+  }
   DescriptorWriter& PhysicalMinimum(int32_t v) { return Signed(0x34, v); }
   DescriptorWriter& PhysicalMaximum(int32_t v) { return Signed(0x44, v); }
   // HID 1.11 §6.2.2.7: a 4-bit two's complement exponent.

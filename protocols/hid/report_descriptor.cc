@@ -53,9 +53,9 @@ int32_t SignExtend(uint32_t v, int bytes) {
 
 // The maximum is signed only when the minimum is negative (as the Linux
 // kernel's hid-core reads it); 0xFF with a minimum of 0 is 255, not -1.
-int32_t ResolveMax(int32_t min, uint32_t raw, int size) {
+int64_t ResolveMax(int64_t min, uint32_t raw, int size) {
   if (min < 0) return SignExtend(raw, size);
-  return static_cast<int32_t>(raw);
+  return static_cast<int64_t>(raw);
 }
 
 // Usage items of 1 or 2 bytes take the current page; 4-byte usages carry
@@ -254,7 +254,7 @@ Result<ReportDescriptor> ParseReportDescriptor(std::span<const uint8_t> bytes) {
   return out;
 }
 
-std::optional<int32_t> ExtractField(const HidField& field,
+std::optional<int64_t> ExtractField(const HidField& field,
                                     std::span<const uint8_t> payload,
                                     uint32_t index) {
   if (field.bit_size == 0 || field.bit_size > 32 || index >= field.count) {
@@ -271,18 +271,18 @@ std::optional<int32_t> ExtractField(const HidField& field,
       (v >> (field.bit_size - 1)) & 1u) {
     v |= ~((uint64_t{1} << field.bit_size) - 1);
   }
-  return static_cast<int32_t>(static_cast<int64_t>(v));
+  return static_cast<int64_t>(v);
 }
 
 bool InsertField(const HidField& field, std::span<uint8_t> payload,
-                 uint32_t index, int32_t value) {
+                 uint32_t index, int64_t value) {
   if (field.bit_size == 0 || field.bit_size > 32 || index >= field.count) {
     return false;
   }
   const uint64_t start = field.bit_offset + static_cast<uint64_t>(index) * field.bit_size;
   const uint64_t end = start + field.bit_size;
   if (end > payload.size() * 8ull) return false;
-  const auto v = static_cast<uint32_t>(value);
+  const auto v = static_cast<uint64_t>(value);
   for (uint64_t bit = start, k = 0; bit < end; ++bit, ++k) {
     const auto mask = static_cast<uint8_t>(1u << (bit % 8));
     if ((v >> k) & 1u) {
@@ -294,13 +294,14 @@ bool InsertField(const HidField& field, std::span<uint8_t> payload,
   return true;
 }
 
-double ToPhysical(const HidField& field, int32_t logical) {
-  double pmin = field.physical_min, pmax = field.physical_max;
+double ToPhysical(const HidField& field, int64_t logical) {
+  auto d = [](int64_t v) { return static_cast<double>(v); };
+  double pmin = d(field.physical_min), pmax = d(field.physical_max);
   if (pmin == 0.0 && pmax == 0.0) {
-    pmin = field.logical_min;
-    pmax = field.logical_max;
+    pmin = d(field.logical_min);
+    pmax = d(field.logical_max);
   }
-  const double lmin = field.logical_min, lmax = field.logical_max;
+  const double lmin = d(field.logical_min), lmax = d(field.logical_max);
   double physical = lmax == lmin
                         ? pmin
                         : pmin + (static_cast<double>(logical) - lmin) *

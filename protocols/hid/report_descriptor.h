@@ -66,8 +66,9 @@ struct HidField {
   // Variable fields: one usage per value (the last local usage repeats, as
   // the spec says). Array fields: the usages that the values select from.
   std::vector<uint32_t> usages;
-  int32_t logical_min = 0, logical_max = 0;
-  int32_t physical_min = 0, physical_max = 0;
+  // 64-bit so that an unsigned 32-bit maximum (0xFFFFFFFF) stays positive.
+  int64_t logical_min = 0, logical_max = 0;
+  int64_t physical_min = 0, physical_max = 0;
   uint32_t unit = 0;
   int unit_exponent = 0;
   uint32_t string_index = 0;  // the String Index local item, 0 if none
@@ -108,18 +109,18 @@ Result<ReportDescriptor> ParseReportDescriptor(std::span<const uint8_t> bytes);
 // Raw value `index` of `field` in `payload` (the report without its ID
 // byte), sign-extended when the field is signed. nullopt when the payload is
 // too short.
-std::optional<int32_t> ExtractField(const HidField& field,
+std::optional<int64_t> ExtractField(const HidField& field,
                                     std::span<const uint8_t> payload,
                                     uint32_t index = 0);
 
 // Writes `value` as value `index` of `field` into `payload` (the inverse of
 // ExtractField, for device-side encoders). Returns false when it does not fit.
 bool InsertField(const HidField& field, std::span<uint8_t> payload,
-                 uint32_t index, int32_t value);
+                 uint32_t index, int64_t value);
 
 // Logical -> physical value with the unit exponent applied (HID 1.11
 // §6.2.2.7). A field without a physical range (both 0) uses the logical one.
-double ToPhysical(const HidField& field, int32_t logical);
+double ToPhysical(const HidField& field, int64_t logical);
 
 // Converts a physical value of a rotation field to radians: SI rotation
 // (radians) or English rotation (degrees) with a rotation exponent of 1.

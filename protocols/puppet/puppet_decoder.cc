@@ -40,10 +40,18 @@ Result<std::optional<PuppetFrame>> PuppetDecoder::FeedDirectory(
     return Corrupt("directory page " + std::to_string(page) + " of " +
                    std::to_string(pages));
   }
+  const bool all_seen = !directory_pages_.empty() &&
+                        std::all_of(directory_pages_.begin(), directory_pages_.end(),
+                                    [](bool b) { return b; });
   if (directory_pages_.size() != pages) {
-    // A new directory (first, or after a topology change) starts over.
+    // A directory of another size: the topology changed. Frames wait for
+    // the whole new directory.
     directory_pages_.assign(pages, false);
     directory_complete_ = false;
+  } else if (page == 0 && all_seen) {
+    // The device sends its directory again; the old names serve until the
+    // new one is complete.
+    directory_pages_.assign(pages, false);
   }
   // Validate the whole page before applying any of it.
   struct Entry { size_t ordinal; int parent; std::string name; };
@@ -80,6 +88,7 @@ Result<std::optional<PuppetFrame>> PuppetDecoder::FeedDirectory(
     directory_complete_ = std::all_of(
         layout_.joints.begin(), layout_.joints.end(),
         [](const PuppetJointLayout& j) { return !j.name.empty(); });
+    if (directory_complete_) ++directory_generation_;
   }
   return std::nullopt;
 }

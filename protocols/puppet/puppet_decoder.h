@@ -53,6 +53,10 @@ class PuppetDecoder {
   const PuppetLayout& layout() const { return layout_; }
   // True once every joint has a name from the directory.
   bool directory_complete() const { return directory_complete_; }
+  // Counts completed directories: 1 after the first, and one more each time
+  // the device sends it again (after a topology change), so consumers know
+  // to re-bind joint names. 0 before any.
+  uint32_t directory_generation() const { return directory_generation_; }
   const PuppetDecoderStats& stats() const { return stats_; }
 
  private:
@@ -61,6 +65,7 @@ class PuppetDecoder {
 
   PuppetLayout layout_;
   bool directory_complete_ = false;
+  uint32_t directory_generation_ = 0;
   std::vector<bool> directory_pages_;
   PuppetDecoderStats stats_;
   // Frame being assembled.

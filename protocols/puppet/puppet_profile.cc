@@ -26,7 +26,7 @@ uint16_t AxisUsage(DofAxis axis) {
   return hid::kUsageRx;
 }
 
-// Bytes a joint's DOFs take in a pose report.
+// Bits a joint's DOFs take in a pose report.
 size_t JointBits(const PuppetJointSpec& j, int bits_per_dof) {
   return j.dofs.size() * static_cast<size_t>(bits_per_dof);
 }
@@ -92,8 +92,9 @@ Result<void> ValidatePuppetSpec(const PuppetSpec& spec) {
   }
   for (size_t j = 0; j < spec.joints.size(); ++j) {
     const PuppetJointSpec& joint = spec.joints[j];
-    if (joint.name.empty() || joint.name.size() > 60) {
-      return bad("joint " + std::to_string(j) + " needs a name of 1..60 bytes");
+    if (joint.name.empty() || joint.name.size() > puppet::kMaxJointNameBytes) {
+      return bad("joint " + std::to_string(j) + " needs a name of 1.." +
+                 std::to_string(puppet::kMaxJointNameBytes) + " bytes");
     }
     if (joint.parent >= static_cast<int>(j) || joint.parent < -1) {
       return bad("joint '" + joint.name + "' must name an earlier parent");
@@ -229,7 +230,21 @@ Result<PuppetLayout> PuppetLayoutFromDescriptor(const ReportDescriptor& desc) {
     return Fail(ErrorCode::kParse, "puppet profile: " + std::move(m));
   };
   PuppetLayout layout;
+  // Joint ordinals follow the joint collections' order in the descriptor.
   std::vector<int> joint_of_collection(desc.collections.size(), -1);
+  for (size_t c = 0; c < desc.collections.size(); ++c) {
+    const HidCollection& col = desc.collections[c];
+    if (col.usage != HidUsage(puppet::kUsagePage, puppet::kUsageJoint) ||
+        !inside_app(static_cast<int>(c))) {
+      continue;
+    }
+    if (col.type != hid::kCollectionLogical) {
+      return bad("joint collection " + std::to_string(layout.joints.size()) +
+                 " is not a Logical collection");
+    }
+    joint_of_collection[c] = static_cast<int>(layout.joints.size());
+    layout.joints.push_back({});
+  }
   for (const HidField& f : desc.fields) {
     if (f.type != HidReportType::kInput || !inside_app(f.collection)) continue;
     if (f.report_id < puppet::kFirstPoseReportId ||
@@ -261,9 +276,7 @@ Result<PuppetLayout> PuppetLayoutFromDescriptor(const ReportDescriptor& desc) {
       continue;
     }
     const int c = f.collection;
-    const bool in_joint =
-        c >= 0 && desc.collections[static_cast<size_t>(c)].usage ==
-                      HidUsage(puppet::kUsagePage, puppet::kUsageJoint);
+    const bool in_joint = c >= 0 && joint_of_collection[static_cast<size_t>(c)] >= 0;
     if (!in_joint) continue;  // unknown data fields are ignored (forward compatible)
     if (!f.is_variable() || f.count != 1 || usage >> 16 != hid::kPageGenericDesktop ||
         (usage & 0xFFFF) < hid::kUsageRx || (usage & 0xFFFF) > hid::kUsageRz) {
@@ -280,10 +293,9 @@ Result<PuppetLayout> PuppetLayoutFromDescriptor(const ReportDescriptor& desc) {
                    return std::string(buf);
                  }() + ", not a rotation in radians or degrees");
     }
-    int& joint = joint_of_collection[static_cast<size_t>(c)];
-    if (joint < 0) {
-      joint = static_cast<int>(layout.joints.size());
-      layout.joints.push_back({});
+    const int joint = joint_of_collection[static_cast<size_t>(c)];
+    if (layout.joints[static_cast<size_t>(joint)].dofs.size() == 3) {
+      return bad("joint " + std::to_string(joint) + " has more than 3 DOFs");
     }
     PuppetDofLayout dof;
     dof.joint = joint;
@@ -297,6 +309,11 @@ Result<PuppetLayout> PuppetLayoutFromDescriptor(const ReportDescriptor& desc) {
   }
   if (layout.parts.empty()) return bad("no pose report with a frame counter");
   if (layout.joints.empty()) return bad("no joint collection with rotation fields");
+  for (size_t j = 0; j < layout.joints.size(); ++j) {
+    if (layout.joints[j].dofs.empty()) {
+      return bad("joint " + std::to_string(j) + " has no rotation field");
+    }
+  }
   std::sort(layout.parts.begin(), layout.parts.end(),
             [](const auto& a, const auto& b) { return a.report_id < b.report_id; });
   for (size_t p = 0; p < layout.parts.size(); ++p) {
@@ -333,11 +350,9 @@ Result<std::vector<std::vector<uint8_t>>> EncodePoseReports(
     const HidField& f = dof.field;
     const double a = std::clamp(dof_angles_rad[d], dof.min_rad, dof.max_rad);
     const double u = (a - dof.min_rad) / (dof.max_rad - dof.min_rad);
-    const double logical = static_cast<double>(f.logical_min) +
-                           u * (static_cast<double>(f.logical_max) - f.logical_min);
-    const auto v = static_cast<int32_t>(std::clamp(
-        std::llround(logical), static_cast<long long>(f.logical_min),
-        static_cast<long long>(f.logical_max)));
+    const double lmin = static_cast<double>(f.logical_min);
+    const double logical = lmin + u * (static_cast<double>(f.logical_max) - lmin);
+    const int64_t v = std::clamp<int64_t>(std::llround(logical), f.logical_min, f.logical_max);
     auto& r = reports[static_cast<size_t>(f.report_id - puppet::kFirstPoseReportId)];
     (void)InsertField(f, std::span<uint8_t>(r.data() + 1, r.size() - 1), 0, v);
   }

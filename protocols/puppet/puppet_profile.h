@@ -45,6 +45,8 @@ inline constexpr uint8_t kFirstPoseReportId = 0x01;
 inline constexpr uint8_t kMaxPoseReports = 15;
 inline constexpr uint8_t kDirectoryReportId = 0x20;
 inline constexpr size_t kReportPayloadBytes = 63;  // 64-byte packet minus ID
+// Page index, page count, and one entry's three header bytes.
+inline constexpr size_t kMaxJointNameBytes = kReportPayloadBytes - 2 - 3;
 inline constexpr uint8_t kNoParent = 0xFF;
 // Button bits (bit i = Button usage i + 1).
 inline constexpr uint32_t kButtonCapture = 1u << 0;
@@ -66,7 +68,7 @@ struct PuppetDofSpec {
 };
 
 struct PuppetJointSpec {
-  std::string name;     // at most 60 bytes of UTF-8
+  std::string name;     // 1..58 bytes of UTF-8 (a directory entry fits a page)
   int parent = -1;      // index into PuppetSpec::joints, before this joint
   std::vector<PuppetDofSpec> dofs;
 };
@@ -129,7 +131,9 @@ struct PuppetLayout {
 // Learns the layout from a parsed descriptor. Fails with kUnsupported when
 // the descriptor has no posebridge puppet collection (e.g. a pen tablet),
 // and with kParse when the collection breaks the profile (a rotation field
-// without a rotation unit, a joint with no DOF, a part without a counter).
+// without a rotation unit, a joint collection that is not Logical or has no
+// DOF or more than 3, a part without a counter). Joint ordinals are the
+// order of the joint collections in the descriptor.
 Result<PuppetLayout> PuppetLayoutFromDescriptor(const ReportDescriptor& desc);
 
 // Encodes one frame as its pose reports (report ID first), the device side

@@ -2,10 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
 
+#include "protocols/hid/descriptor_writer.h"
 #include "protocols/puppet/puppet_decoder.h"
 
 namespace pb {
@@ -141,7 +143,7 @@ TEST_F(PuppetProfileTest, CorruptReportsNeverYieldAFrame) {
   std::vector<uint8_t> out_of_range = reports[1];
   const HidField& f = layout.dofs[static_cast<size_t>(layout.joints[8].dofs[0])].field;
   ASSERT_EQ(f.report_id, 2);
-  ASSERT_TRUE(InsertField(f, std::span(out_of_range).subspan(1), 0, INT32_MIN));
+  ASSERT_TRUE(InsertField(f, std::span(out_of_range).subspan(1), 0, int64_t{INT32_MIN}));
   auto r3 = dec.Feed(out_of_range);
   ASSERT_FALSE(r3.has_value());
   EXPECT_EQ(dec.stats().out_of_range, 1u);
@@ -165,9 +167,9 @@ TEST_F(PuppetProfileTest, AFrameMissingAPartIsCountedAsIncomplete) {
   EXPECT_EQ(dec.stats().frames, 1u);
 }
 
-TEST_F(PuppetProfileTest, AngleUnitComesFromTheDescriptor) {
-  // A 12-bit encoder board declaring radians (SI rotation) over 0..2pi
-  // (physical 0..6283 with exponent -3) decodes through the same code.
+TEST_F(PuppetProfileTest, ResolutionComesFromTheDescriptor) {
+  // A 12-bit encoder board (the virtual puppet writes degrees) decodes to
+  // within one logical step.
   PuppetSpec small;
   small.bits_per_dof = 12;
   small.joints = {{"l_elbow", -1, {{DofAxis::kX, -90, 90}}}};
@@ -196,6 +198,96 @@ TEST_F(PuppetProfileTest, APenTabletIsNotAPuppet) {
   ASSERT_FALSE(dec.has_value());
   EXPECT_EQ(dec.error().code, ErrorCode::kUnsupported);
   EXPECT_NE(dec.error().message.find("not a posebridge puppet"), std::string::npos);
+}
+
+// A board that declares radians (SI rotation, unit 0x12) over -pi..pi as
+// physical -31416..31416 with exponent -4, written by hand.
+std::vector<uint8_t> RadianBoard(uint8_t joint_collection_type, int dofs) {
+  DescriptorWriter w;
+  w.UsagePage(puppet::kUsagePage).Usage(puppet::kUsagePuppet)
+      .Collection(hid::kCollectionApplication).ReportId(1)
+      .Usage(puppet::kUsageFrameCounter).LogicalMinimum(0).LogicalMaximumUnsigned(0xFFFF)
+      .ReportSize(16).ReportCount(1).Input(hid::kFlagVariable)
+      .LogicalMinimum(-2047).LogicalMaximum(2047).PhysicalMinimum(-31416)
+      .PhysicalMaximum(31416).Unit(0x12).UnitExponent(-4).ReportSize(12).ReportCount(1)
+      .Usage(puppet::kUsageJoint).Collection(joint_collection_type);
+  for (int d = 0; d < dofs; ++d) {
+    w.UsagePage(hid::kPageGenericDesktop).Usage(hid::kUsageRx).Input(hid::kFlagVariable);
+  }
+  w.EndCollection().UsagePage(puppet::kUsagePage).Usage(puppet::kUsageJoint)
+      .Collection(hid::kCollectionLogical).UsagePage(hid::kPageGenericDesktop)
+      .Usage(hid::kUsageRz).Input(hid::kFlagVariable).EndCollection().EndCollection();
+  return w.bytes();
+}
+
+TEST(PuppetLayout, ReadsRadiansFromAHandWrittenDescriptor) {
+  auto d = ParseReportDescriptor(RadianBoard(hid::kCollectionLogical, 1));
+  ASSERT_TRUE(d.has_value()) << d.error().ToString();
+  auto l = PuppetLayoutFromDescriptor(*d);
+  ASSERT_TRUE(l.has_value()) << l.error().ToString();
+  ASSERT_EQ(l->joints.size(), 2u);
+  EXPECT_EQ(l->dofs[0].field.unit, 0x12u);
+  EXPECT_NEAR(l->dofs[0].max_rad, 3.1416, 1e-12);
+  EXPECT_NEAR(ToPhysical(l->dofs[0].field, 1024) * 1.0, 3.1416 * 1024 / 2047, 1e-12);
+  EXPECT_EQ(l->dofs[1].axis, DofAxis::kZ);
+  EXPECT_EQ(l->dofs[1].joint, 1);
+}
+
+TEST(PuppetLayout, RejectsJointCollectionsThatBreakTheProfile) {
+  auto not_logical = PuppetLayoutFromDescriptor(
+      *ParseReportDescriptor(RadianBoard(hid::kCollectionPhysical, 1)));
+  ASSERT_FALSE(not_logical.has_value());
+  EXPECT_NE(not_logical.error().message.find("not a Logical collection"), std::string::npos);
+  auto empty = PuppetLayoutFromDescriptor(
+      *ParseReportDescriptor(RadianBoard(hid::kCollectionLogical, 0)));
+  ASSERT_FALSE(empty.has_value());
+  EXPECT_NE(empty.error().message.find("joint 0 has no rotation field"), std::string::npos);
+  auto four = PuppetLayoutFromDescriptor(
+      *ParseReportDescriptor(RadianBoard(hid::kCollectionLogical, 4)));
+  ASSERT_FALSE(four.has_value());
+  EXPECT_NE(four.error().message.find("more than 3 DOFs"), std::string::npos);
+}
+
+TEST(PuppetLayout, FrameCounterMaximumIsPositiveEvenForSignedReaders) {
+  auto bytes = BuildPuppetDescriptor(DefaultPuppetSpec());
+  ASSERT_TRUE(bytes.has_value());
+  // Logical Maximum 65535 as a 4-byte item (27 ff ff 00 00), never 26 ff ff.
+  const std::vector<uint8_t> item = {0x27, 0xFF, 0xFF, 0x00, 0x00};
+  EXPECT_NE(std::search(bytes->begin(), bytes->end(), item.begin(), item.end()), bytes->end());
+  auto d = ParseReportDescriptor(*bytes);
+  EXPECT_EQ(PuppetLayoutFromDescriptor(*d)->parts[0].frame_counter.logical_max, 65535);
+}
+
+TEST(PuppetDecoder, AResentDirectoryStartsANewGeneration) {
+  PuppetSpec spec = DefaultPuppetSpec();
+  auto dec = PuppetDecoder::Create(*BuildPuppetDescriptor(spec));
+  ASSERT_TRUE(dec.has_value());
+  EXPECT_EQ(dec->directory_generation(), 0u);
+  const auto pages = EncodeDirectoryReports(spec);
+  for (const auto& p : *pages) ASSERT_TRUE(dec->Feed(p).has_value());
+  EXPECT_EQ(dec->directory_generation(), 1u);
+  spec.joints[4].name = "skull";  // renamed, as a modular puppet might
+  const auto renamed = EncodeDirectoryReports(spec);
+  ASSERT_TRUE(dec->Feed((*renamed)[0]).has_value());
+  EXPECT_EQ(dec->directory_generation(), 1u) << "not complete yet";
+  EXPECT_TRUE(dec->directory_complete()) << "the old names serve meanwhile";
+  for (size_t i = 1; i < renamed->size(); ++i) ASSERT_TRUE(dec->Feed((*renamed)[i]).has_value());
+  EXPECT_EQ(dec->directory_generation(), 2u);
+  EXPECT_EQ(dec->layout().joints[4].name, "skull");
+}
+
+TEST(PuppetSpec, LongestJointNameStillFitsADirectoryPage) {
+  PuppetSpec s;
+  s.joints = {{std::string(puppet::kMaxJointNameBytes, 'a'), -1, {{DofAxis::kX, -90, 90}}},
+              {std::string(puppet::kMaxJointNameBytes, 'b'), 0, {{DofAxis::kX, -90, 90}}}};
+  auto pages = EncodeDirectoryReports(s);
+  ASSERT_TRUE(pages.has_value());
+  ASSERT_EQ(pages->size(), 2u);
+  auto dec = PuppetDecoder::Create(*BuildPuppetDescriptor(s));
+  for (const auto& p : *pages) ASSERT_TRUE(dec->Feed(p).has_value());
+  EXPECT_TRUE(dec->directory_complete());
+  s.joints[0].name += "a";
+  EXPECT_FALSE(ValidatePuppetSpec(s).has_value());
 }
 
 TEST(PuppetSpec, RejectsBadSpecs) {

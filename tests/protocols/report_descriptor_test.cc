@@ -94,7 +94,7 @@ TEST(InsertField, IsTheInverseOfExtractFieldAcrossByteBoundaries) {
   auto d = ParseReportDescriptor(w.bytes());
   ASSERT_TRUE(d.has_value());
   std::vector<uint8_t> payload(9, 0xAA);
-  const int32_t values[] = {-2000, 1999, 0, -1, 1234};
+  const int64_t values[] = {-2000, 1999, 0, -1, 1234};
   for (uint32_t i = 0; i < 5; ++i) ASSERT_TRUE(InsertField(d->fields[0], payload, i, values[i]));
   for (uint32_t i = 0; i < 5; ++i) EXPECT_EQ(ExtractField(d->fields[0], payload, i), values[i]);
   EXPECT_EQ(payload[8] & 0xFE, 0xAA & 0xFE) << "bits past the field are untouched";
@@ -129,6 +129,18 @@ TEST(ParseReportDescriptor, AcceptsAWholeByteUnitExponent) {
   auto d = ParseReportDescriptor(bytes);
   ASSERT_TRUE(d.has_value());
   EXPECT_EQ(d->fields[0].unit_exponent, -2);
+}
+
+TEST(ParseReportDescriptor, KeepsUnsigned32BitMaximumsPositive) {
+  // Logical Minimum 0, Logical Maximum 0xFFFFFFFF: 4 billion, not -1.
+  const std::vector<uint8_t> bytes = {0x05, 0x01, 0x09, 0x30, 0x15, 0x00, 0x27, 0xFF, 0xFF,
+                                      0xFF, 0xFF, 0x75, 0x20, 0x95, 0x01, 0x81, 0x02};
+  auto d = ParseReportDescriptor(bytes);
+  ASSERT_TRUE(d.has_value());
+  EXPECT_EQ(d->fields[0].logical_max, 4294967295);
+  EXPECT_FALSE(d->fields[0].is_signed());
+  const std::vector<uint8_t> payload = {0xFF, 0xFF, 0xFF, 0xFF};
+  EXPECT_EQ(ExtractField(d->fields[0], payload), 4294967295);
 }
 
 TEST(ParseReportDescriptor, SkipsLongItemsWithANote) {
