@@ -4,6 +4,7 @@ option(PB_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PB_WITH_HIDAPI "Build the hidapi (hidraw) puppet backend" ON)
 option(PB_WERROR "Treat warnings as errors" ON)
 option(PB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(PB_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (Clang only)" OFF)
 
 # pb_target_defaults(TARGET): warnings (as errors), include root, sanitizers.
 function(pb_target_defaults target)
@@ -20,4 +21,13 @@ if(PB_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
                       -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
+endif()
+
+if(PB_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PB_BUILD_FUZZERS needs Clang (CXX=clang++)")
+  endif()
+  # Coverage for every library; the fuzzers link libFuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
 endif()

@@ -2,7 +2,9 @@
 # Installs posebridge's build dependencies from Debian 12 packages.
 #   scripts/install-deps.sh          build dependencies
 #   scripts/install-deps.sh --test   also the programs the conformance tests
-#                                    run (xmllint, Blender 3.4)
+#                                    run (xmllint, Blender 3.4) and the fuzz
+#                                    smoke run needs (clang, xxd)
+#   scripts/install-deps.sh --fuzz   just the fuzzing tools
 # Needs root (our machines run as root; elsewhere use sudo). Packages that
 # are already installed are not fetched again.
 set -euo pipefail
@@ -13,9 +15,10 @@ packages=(
   libhidapi-dev libusb-1.0-0-dev
   libgtest-dev libgmock-dev
 )
-if [[ "${1:-}" == "--test" ]]; then
-  packages+=(libxml2-utils blender)
-fi
+case "${1:-}" in
+  --test) packages+=(libxml2-utils blender clang xxd) ;;
+  --fuzz) packages+=(clang xxd) ;;
+esac
 
 missing=()
 for p in "${packages[@]}"; do

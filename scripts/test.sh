@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite: builds posebridge twice, a normal build and one with
-# AddressSanitizer + UndefinedBehaviorSanitizer, and runs every test in both.
+# AddressSanitizer + UndefinedBehaviorSanitizer, and runs every test in both,
+# with a 10-second libFuzzer smoke run of each parser in between.
 # Installs the test programs (xmllint, Blender) first when run as root;
 # tests whose program or ../shared/data is missing skip with a message.
 set -euo pipefail
@@ -13,6 +14,9 @@ jobs=$(nproc)
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
 cmake --build build -j"$jobs"
 ctest --test-dir build --output-on-failure -j"$jobs"
+
+# A short libFuzzer smoke run of every parser and decoder.
+scripts/fuzz.sh 10
 
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DPB_SANITIZE=ON >/dev/null
 cmake --build build-asan -j"$jobs"

@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets with Clang (ASan + UBSan) and runs each for
+# SECONDS (default 20), seeded from examples/ and, when present, the real
+# files in ../shared/data (copied into a temporary corpus, never into the
+# repository). CI runs a short smoke run: scripts/fuzz.sh 10
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=${1:-20}
+if [[ $(id -u) -eq 0 ]]; then scripts/install-deps.sh --fuzz; fi
+CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DPB_BUILD_TESTS=OFF -DPB_BUILD_FUZZERS=ON -DPB_WITH_HIDAPI=OFF >/dev/null
+targets=(hid_recording_fuzz report_descriptor_fuzz puppet_decoder_fuzz anvil_annotation_fuzz anvil_spec_fuzz)
+cmake --build build-fuzz -j"$(nproc)" --target "${targets[@]}"
+
+shared=../shared/data
+corpus=$(mktemp -d)
+trap 'rm -rf "$corpus"' EXIT
+seed() {  # seed TARGET FILES...
+  local dir="$corpus/$1"; shift
+  mkdir -p "$dir"
+  for f in "$@"; do [[ -f "$f" ]] && cp "$f" "$dir/" || true; done
+}
+seed hid_recording_fuzz examples/*.hid "$shared"/recordings/hid/*
+seed report_descriptor_fuzz
+if [[ -d "$shared/recordings/hid-descriptors" ]]; then
+  for f in "$shared"/recordings/hid-descriptors/*.hex; do
+    xxd -r -p "$f" > "$corpus/report_descriptor_fuzz/$(basename "$f" .hex).bin" 2>/dev/null || true
+  done
+fi
+seed puppet_decoder_fuzz
+seed anvil_annotation_fuzz examples/*.anvil "$shared"/anvil/*/*.anvil
+seed anvil_spec_fuzz examples/*.xml "$shared"/anvil/*/*.xml
+
+for t in "${targets[@]}"; do
+  echo "fuzz: $t for ${seconds}s"
+  mkdir -p build-fuzz/artifacts
+  build-fuzz/tests/fuzz/"$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=4096 \
+    -artifact_prefix=build-fuzz/artifacts/"$t"- \
+    -print_final_stats=0 "$corpus/$t" 2>&1 | tail -n 2
+done
+echo "fuzz: ${#targets[@]} targets ran ${seconds}s each without a crash"
