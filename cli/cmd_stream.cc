@@ -27,8 +27,20 @@ JSON object per pose:
   {"t":s,"frame":n,"joints":{name:[w,x,y,z]},"positions":{name:[x,y,z]}}
 t is seconds since the session start, frame counts poses from 0, joints are
 local joint rotations and positions model-space joint positions in metres.
-Without --jsonl, prints a summary. Replays run in real time (--speed 1)
-unless --speed or --fast says otherwise.
+Without --jsonl, prints a summary with every fault the decoder detected.
+Replays run in real time (--speed 1) unless --speed or --fast says
+otherwise. --faults injects faults into a replay, e.g.
+  --faults drop=0.01,dup=0.01,reorder=0.01,truncate=0.01,garbage=0.01,jump=2.5,disconnect=3,seed=7
+(probabilities per report; jump and disconnect are times in seconds).
+
+A board that is not a posebridge puppet (a joystick-class DIY encoder
+board) plays through --mapping FILE (docs/devices/mapping-file.md).
+Filtering: a per-DOF One Euro filter smooths the angles of live hardware
+and of mapped boards (live or replayed); replays of posebridge-profile
+recordings and the simulator are unfiltered, so they give back the recorded
+angles exactly. --no-filter turns it off, --filter on; --filter-min-cutoff
+HZ (default 1), --filter-beta B (Hz per rad/s, default 4) and
+--filter-d-cutoff HZ (default 1) set it (and imply --filter).
 )";
 
 constexpr const char* kRecordHelp = R"(usage: posebridge record --device URI -o FILE.hid [--duration S]
@@ -85,6 +97,14 @@ Result<StreamOptions> PickStream(const Args& args, const std::string& uri, bool 
   }
   s.replay.speed = speed->value_or(1.0);
   s.replay.fast = args.Has("--fast") || (fast_default && !speed->has_value());
+  if (auto f = args.Get("--faults")) {
+    if (s.is_hardware) {
+      return Fail(ErrorCode::kInvalidArgument, "--faults applies to replays, not hardware");
+    }
+    auto plan = ParseFaultPlan(*f);
+    if (!plan) return Fail(plan.error());
+    s.replay.faults = *plan;
+  }
   return s;
 }
 
@@ -127,19 +147,23 @@ Result<void> Pump(InputDevice& dev, const pb::Skeleton& skeleton, std::optional<
 std::string FaultSummary(const DeviceStats& s) {
   const PuppetDecoderStats& d = s.decoder;
   const uint64_t faults = d.malformed_reports + d.unknown_reports + d.out_of_range +
-                          d.incomplete_frames + d.before_directory;
+                          d.incomplete_frames + d.before_directory + d.duplicate_reports +
+                          d.stale_reports + d.counter_jumps;
   if (faults == 0) return "no faults";
   return std::to_string(d.malformed_reports) + " malformed, " +
          std::to_string(d.unknown_reports) + " unknown, " + std::to_string(d.out_of_range) +
-         " out-of-range reports; " + std::to_string(d.incomplete_frames) +
-         " incomplete frames; " + std::to_string(d.before_directory) +
-         " frames before the joint directory";
+         " out-of-range, " + std::to_string(d.duplicate_reports) + " duplicate, " +
+         std::to_string(d.stale_reports) + " stale reports; " +
+         std::to_string(d.incomplete_frames) + " incomplete frames, " +
+         std::to_string(d.counter_jumps) + " counter jumps, " +
+         std::to_string(d.frames_missing) + " frames missing; " +
+         std::to_string(d.before_directory) + " frames before the joint directory";
 }
 
 }  // namespace
 
 int CmdReplay(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
-  OptionSpec spec{{"--skeleton", "--speed"}, {"--fast", "--jsonl", "--help"}, 1};
+  OptionSpec spec{{"--skeleton", "--speed", "--faults"}, {"--fast", "--jsonl", "--help"}, 1};
   auto args = Args::Parse("replay", argv, spec);
   if (!args) return Report(err, "replay", args.error(), kExitUsage);
   if (args->Has("--help")) {
@@ -243,7 +267,8 @@ int CmdRecord(const std::vector<std::string>& argv, std::ostream& out, std::ostr
 
 int CmdCapture(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   OptionSpec spec{{"--device", "--replay", "-o", "--annotation", "--video", "--track", "--element", "--at",
-                   "--video-offset", "--fps", "--collada", "--skeleton", "--speed", "--duration"},
+                   "--video-offset", "--fps", "--collada", "--skeleton", "--speed", "--duration",
+                   "--faults"},
                   {"--on-button", "--fast", "--json", "--help"},
                   0};
   auto args = Args::Parse("capture", argv, spec);

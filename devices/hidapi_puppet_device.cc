@@ -81,7 +81,8 @@ class HidapiPuppetDevice final : public InputDevice {
       if (!selected && page > 0) return;
       buf[0] = puppet::kDirectoryReportId;
       const int n = hid_get_feature_report(dev_.get(), buf, sizeof buf);
-      if (n <= 0) return;
+      if (n < 3) return;
+      if (buf[1] != page) return;  // the device ignores page selection
       directory_pages_.emplace_back(buf, buf + n);
       (void)decoder_.Feed(std::span<const uint8_t>(buf, static_cast<size_t>(n)));
       pages = buf[2];

@@ -4,6 +4,7 @@ add_library(pb_simulators
   virtual_puppet.cc
   hid_replay_device.cc
   open_device.cc
+  fault_injection.cc
 )
 target_link_libraries(pb_simulators PUBLIC pb_devices)
 pb_target_defaults(pb_simulators)

@@ -17,9 +17,17 @@ Result<std::unique_ptr<HidReplayDevice>> HidReplayDevice::Create(
                  "): " + decoder.error().message;
       continue;
     }
+    InjectedFaults injected;
+    if (options.faults) {
+      auto faulty = InjectFaults(dev, *options.faults, &injected);
+      if (!faulty) return Fail(faulty.error());
+      dev = std::move(*faulty);
+      if (options.faults->disconnect_at_s) options.disconnect_at_s = options.faults->disconnect_at_s;
+    }
     auto device = std::unique_ptr<HidReplayDevice>(
         new HidReplayDevice(std::move(dev), std::move(*decoder), clock, options));
     device->info_.uri = std::move(uri);
+    device->injected_ = injected;
     return device;
   }
   return Fail(ErrorCode::kUnsupported, "the recording holds no posebridge puppet:" + reasons);
@@ -54,6 +62,7 @@ Result<std::optional<DeviceEvent>> HidReplayDevice::Next(
   while (next_report_ < device_.reports.size()) {
     const HidRecordedReport& r = device_.reports[next_report_];
     const double t_s = (static_cast<double>(r.time_us) - t0_us) * 1e-6;
+    if (options_.disconnect_at_s && t_s >= *options_.disconnect_at_s) break;
     if (!options_.fast) {
       const double release = *start_clock_s_ + t_s / options_.speed;
       const double deadline = clock_.NowS() + static_cast<double>(timeout.count()) * 1e-6;
@@ -77,6 +86,14 @@ Result<std::optional<DeviceEvent>> HidReplayDevice::Next(
     last_buttons_ = jf.frame.buttons;
     ++events_;
     return DeviceEvent{std::move(jf)};
+  }
+  if (options_.disconnect_at_s) {
+    char at[32];
+    std::snprintf(at, sizeof at, "%.3f", *options_.disconnect_at_s);
+    return DeviceEvent{DeviceLost{Error{ErrorCode::kDisconnected,
+                                        info_.uri + ": device disconnected at t=" + at +
+                                            " s (simulated)",
+                                        {}, 0, 0, -1, {}}}};
   }
   return DeviceEvent{EndOfStream{}};
 }

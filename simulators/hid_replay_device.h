@@ -12,17 +12,25 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "core/time.h"
 #include "devices/input_device.h"
 #include "protocols/hid/hid_recording.h"
+#include "simulators/fault_injection.h"
 
 namespace pb {
 
 struct ReplayOptions {
   double speed = 1.0;   // > 0; 2 plays twice as fast
   bool fast = false;    // no pacing at all
+  // Simulated unplug: reports from this recording time on are never read,
+  // and Next() returns DeviceLost (kDisconnected) instead of EndOfStream.
+  std::optional<double> disconnect_at_s;
+  // Faults to inject into the replayed reports (its disconnect_at_s, when
+  // set, overrides the one above).
+  std::optional<FaultPlan> faults;
 };
 
 class HidReplayDevice final : public InputDevice {
@@ -42,6 +50,8 @@ class HidReplayDevice final : public InputDevice {
     return device_.report_descriptor;
   }
   void SetReportTap(ReportTap tap) override { tap_ = std::move(tap); }
+  // What ReplayOptions::faults injected (all zero without faults).
+  const InjectedFaults& injected() const { return injected_; }
 
  private:
   HidReplayDevice(HidRecordedDevice device, PuppetDecoder decoder, Clock& clock,
@@ -59,6 +69,7 @@ class HidReplayDevice final : public InputDevice {
   uint32_t generation_ = 0;
   uint32_t last_buttons_ = 0;
   ReportTap tap_;
+  InjectedFaults injected_;
 };
 
 }  // namespace pb

@@ -40,18 +40,12 @@ Result<std::optional<PuppetFrame>> PuppetDecoder::FeedDirectory(
     return Corrupt("directory page " + std::to_string(page) + " of " +
                    std::to_string(pages));
   }
-  const bool all_seen = !directory_pages_.empty() &&
-                        std::all_of(directory_pages_.begin(), directory_pages_.end(),
-                                    [](bool b) { return b; });
-  if (directory_pages_.size() != pages) {
-    // A directory of another size: the topology changed. Frames wait for
-    // the whole new directory.
-    directory_pages_.assign(pages, false);
-    directory_complete_ = false;
-  } else if (page == 0 && all_seen) {
-    // The device sends its directory again; the old names serve until the
-    // new one is complete.
-    directory_pages_.assign(pages, false);
+  // Pages collect into a staged directory that replaces the current one
+  // only when every page has arrived: page 0 (or a new page count) starts
+  // a new one, and the old names serve until it is complete.
+  if (page == 0 || staged_pages_.size() != pages) {
+    staged_pages_.assign(pages, false);
+    staged_.assign(layout_.joints.size(), {});
   }
   // Validate the whole page before applying any of it.
   struct Entry { size_t ordinal; int parent; std::string name; };
@@ -79,17 +73,25 @@ Result<std::optional<PuppetFrame>> PuppetDecoder::FeedDirectory(
     pos += 3 + len;
   }
   for (Entry& e : entries) {
-    layout_.joints[e.ordinal].name = std::move(e.name);
-    layout_.joints[e.ordinal].parent = e.parent;
+    staged_[e.ordinal].name = std::move(e.name);
+    staged_[e.ordinal].parent = e.parent;
   }
-  directory_pages_[page] = true;
-  if (std::all_of(directory_pages_.begin(), directory_pages_.end(),
-                  [](bool b) { return b; })) {
-    directory_complete_ = std::all_of(
-        layout_.joints.begin(), layout_.joints.end(),
-        [](const PuppetJointLayout& j) { return !j.name.empty(); });
-    if (directory_complete_) ++directory_generation_;
+  staged_pages_[page] = true;
+  if (!std::all_of(staged_pages_.begin(), staged_pages_.end(), [](bool b) { return b; })) {
+    return std::nullopt;
   }
+  staged_pages_.clear();
+  if (!std::all_of(staged_.begin(), staged_.end(),
+                   [](const StagedJoint& j) { return !j.name.empty(); })) {
+    ++stats_.malformed_reports;
+    return Corrupt("the joint directory does not name every joint of the descriptor");
+  }
+  for (size_t j = 0; j < staged_.size(); ++j) {
+    layout_.joints[j].name = std::move(staged_[j].name);
+    layout_.joints[j].parent = staged_[j].parent;
+  }
+  directory_complete_ = true;
+  ++directory_generation_;
   return std::nullopt;
 }
 
@@ -142,6 +144,23 @@ Result<std::optional<PuppetFrame>> PuppetDecoder::Feed(
     }
   }
 
+  // Forward distance on the 16-bit counter; >= 0x8000 means "older".
+  auto ahead = [](uint16_t from, uint16_t to) {
+    return static_cast<uint16_t>(to - from);
+  };
+  if (last_completed_ && (counter == *last_completed_ ||
+                          ahead(*last_completed_, counter) >= 0x8000)) {
+    if (counter == *last_completed_) {
+      ++stats_.duplicate_reports;
+    } else {
+      ++stats_.stale_reports;
+    }
+    return std::nullopt;
+  }
+  if (pending_counter_ && ahead(*pending_counter_, counter) >= 0x8000) {
+    ++stats_.stale_reports;
+    return std::nullopt;
+  }
   if (pending_counter_ && *pending_counter_ != counter) {
     if (std::any_of(parts_seen_.begin(), parts_seen_.end(), [](bool b) { return b; })) {
       ++stats_.incomplete_frames;
@@ -158,6 +177,14 @@ Result<std::optional<PuppetFrame>> PuppetDecoder::Feed(
   }
   std::fill(parts_seen_.begin(), parts_seen_.end(), false);
   pending_counter_.reset();
+  if (last_completed_) {
+    const uint16_t gap = static_cast<uint16_t>(ahead(*last_completed_, counter) - 1);
+    if (gap != 0) {
+      ++stats_.counter_jumps;
+      stats_.frames_missing += gap;
+    }
+  }
+  last_completed_ = counter;
   if (!directory_complete_) {
     ++stats_.before_directory;
     return std::nullopt;

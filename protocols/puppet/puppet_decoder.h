@@ -8,12 +8,15 @@
 //
 // It never yields a frame from a corrupt or incomplete report: such reports
 // are counted in stats() and reported as errors, and decoding goes on with
-// the next report. It never reads a clock and does no I/O.
+// the next report. The 16-bit frame counter (compared modulo 2^16, "older"
+// meaning up to 32767 behind) tells duplicates, late parts and lost frames
+// apart; they are counted too. It never reads a clock and does no I/O.
 // Thread safety: one thread at a time.
 #pragma once
 
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <span>
 #include <vector>
 
@@ -38,6 +41,10 @@ struct PuppetDecoderStats {
   uint64_t out_of_range = 0;        // a value outside its logical range
   uint64_t incomplete_frames = 0;   // parts missing when a new frame began
   uint64_t before_directory = 0;    // frames dropped: joint names unknown yet
+  uint64_t duplicate_reports = 0;   // a part of the frame just completed, again
+  uint64_t stale_reports = 0;       // a part older than the frame being assembled
+  uint64_t counter_jumps = 0;       // completed frames whose counter is not last + 1
+  uint64_t frames_missing = 0;      // frames the counter skipped over (incomplete included)
 };
 
 class PuppetDecoder {
@@ -66,10 +73,16 @@ class PuppetDecoder {
   PuppetLayout layout_;
   bool directory_complete_ = false;
   uint32_t directory_generation_ = 0;
-  std::vector<bool> directory_pages_;
+  struct StagedJoint {
+    std::string name;
+    int parent = -1;
+  };
+  std::vector<StagedJoint> staged_;   // the directory being received
+  std::vector<bool> staged_pages_;
   PuppetDecoderStats stats_;
   // Frame being assembled.
   std::optional<uint16_t> pending_counter_;
+  std::optional<uint16_t> last_completed_;
   std::vector<bool> parts_seen_;
   PuppetFrame pending_;
 };

@@ -274,6 +274,28 @@ TEST(PuppetDecoder, AResentDirectoryStartsANewGeneration) {
   for (size_t i = 1; i < renamed->size(); ++i) ASSERT_TRUE(dec->Feed((*renamed)[i]).has_value());
   EXPECT_EQ(dec->directory_generation(), 2u);
   EXPECT_EQ(dec->layout().joints[4].name, "skull");
+  // A lone later page is no new directory: it waits for its page 0.
+  ASSERT_TRUE(dec->Feed((*renamed)[1]).has_value());
+  EXPECT_EQ(dec->directory_generation(), 2u);
+}
+
+TEST(PuppetDecoder, ADirectoryThatMissesAJointIsRejected) {
+  PuppetSpec spec = DefaultPuppetSpec();
+  auto dec = PuppetDecoder::Create(*BuildPuppetDescriptor(spec));
+  auto pages = *EncodeDirectoryReports(spec);
+  // Blank the last entry of the last page: ordinal 16 is never named.
+  std::vector<uint8_t>& last = pages.back();
+  size_t pos = 3, last_entry = 3;
+  while (pos + 3 <= last.size() && last[pos + 2] != 0) {
+    last_entry = pos;
+    pos += 3u + last[pos + 2];
+  }
+  std::fill(last.begin() + static_cast<std::ptrdiff_t>(last_entry), last.end(), 0);
+  for (size_t i = 0; i + 1 < pages.size(); ++i) ASSERT_TRUE(dec->Feed(pages[i]).has_value());
+  auto r = dec->Feed(last);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error().message.find("does not name every joint"), std::string::npos);
+  EXPECT_FALSE(dec->directory_complete());
 }
 
 TEST(PuppetSpec, LongestJointNameStillFitsADirectoryPage) {

@@ -1,0 +1,170 @@
+#include "simulators/fault_injection.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <random>
+#include <set>
+
+#include "protocols/hid/report_descriptor.h"
+#include "protocols/puppet/puppet_profile.h"
+
+namespace pb {
+namespace {
+
+bool ToDouble(std::string_view s, double* out) {
+  auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), *out);
+  return ec == std::errc() && p == s.data() + s.size() && std::isfinite(*out);
+}
+
+}  // namespace
+
+Result<FaultPlan> ParseFaultPlan(const std::string& text) {
+  FaultPlan plan;
+  size_t start = 0;
+  while (start < text.size()) {
+    size_t comma = text.find(',', start);
+    if (comma == std::string::npos) comma = text.size();
+    const std::string item = text.substr(start, comma - start);
+    start = comma + 1;
+    const size_t eq = item.find('=');
+    const std::string key = item.substr(0, eq);
+    double v = 0;
+    if (eq == std::string::npos || !ToDouble(std::string_view(item).substr(eq + 1), &v)) {
+      return Fail(ErrorCode::kInvalidArgument,
+                  "fault plan: '" + item + "' is not KEY=NUMBER");
+    }
+    auto probability = [&](double* field) -> Result<void> {
+      if (v < 0.0 || v > 1.0) {
+        return Fail(ErrorCode::kInvalidArgument,
+                    "fault plan: " + key + " must be a probability in 0..1");
+      }
+      *field = v;
+      return {};
+    };
+    Result<void> ok;
+    if (key == "drop") ok = probability(&plan.drop);
+    else if (key == "dup") ok = probability(&plan.duplicate);
+    else if (key == "reorder") ok = probability(&plan.reorder);
+    else if (key == "truncate") ok = probability(&plan.truncate);
+    else if (key == "garbage") ok = probability(&plan.garbage);
+    else if (key == "jump") plan.counter_jumps_at_s.push_back(v);
+    else if (key == "jump_by") {
+      if (v < 1 || v > 32767 || v != std::floor(v)) {
+        return Fail(ErrorCode::kInvalidArgument, "fault plan: jump_by must be 1..32767");
+      }
+      plan.counter_jump = static_cast<uint16_t>(v);
+    } else if (key == "disconnect") {
+      plan.disconnect_at_s = v;
+    } else if (key == "seed") {
+      plan.seed = static_cast<uint32_t>(v);
+    } else {
+      return Fail(ErrorCode::kInvalidArgument,
+                  "fault plan: unknown fault '" + key +
+                      "' (drop, dup, reorder, truncate, garbage, jump, jump_by, "
+                      "disconnect, seed)");
+    }
+    if (!ok) return Fail(ok.error());
+  }
+  return plan;
+}
+
+Result<HidRecordedDevice> InjectFaults(const HidRecordedDevice& device, const FaultPlan& plan,
+                                       InjectedFaults* injected) {
+  auto desc = ParseReportDescriptor(device.report_descriptor);
+  if (!desc) return Fail(desc.error());
+  auto layout = PuppetLayoutFromDescriptor(*desc);
+  if (!layout) return Fail(layout.error());
+  *injected = {};
+  std::set<size_t> sizes;
+  for (const HidReportInfo& r : desc->reports) sizes.insert(r.wire_size(desc->uses_report_ids));
+
+  std::mt19937 rng(plan.seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  auto pose_part = [&](const HidRecordedReport& r) -> const PuppetPartLayout* {
+    if (r.bytes.empty()) return nullptr;
+    for (const PuppetPartLayout& p : layout->parts) {
+      if (p.report_id == r.bytes[0] && p.wire_size == r.bytes.size()) return &p;
+    }
+    return nullptr;
+  };
+
+  // Counter jumps first: they rewrite reports in place.
+  std::vector<HidRecordedReport> reports = device.reports;
+  const double t0 = reports.empty() ? 0.0 : static_cast<double>(reports.front().time_us);
+  std::vector<double> jumps = plan.counter_jumps_at_s;
+  std::sort(jumps.begin(), jumps.end());
+  size_t next_jump = 0;
+  uint16_t shift = 0;
+  std::optional<int64_t> jumped_at_us;
+  for (HidRecordedReport& r : reports) {
+    const PuppetPartLayout* part = pose_part(r);
+    if (!part) continue;
+    const double t = (static_cast<double>(r.time_us) - t0) * 1e-6;
+    if (next_jump < jumps.size() && t >= jumps[next_jump] - 1e-9 &&
+        (!jumped_at_us || *jumped_at_us != r.time_us)) {
+      shift = static_cast<uint16_t>(shift + plan.counter_jump);
+      jumped_at_us = r.time_us;
+      ++next_jump;
+      ++injected->counter_jumps;
+    }
+    if (shift == 0) continue;
+    std::span<uint8_t> payload(r.bytes.data() + 1, r.bytes.size() - 1);
+    const auto c = ExtractField(part->frame_counter, payload);
+    (void)InsertField(part->frame_counter, payload, 0,
+                      static_cast<uint16_t>(static_cast<uint16_t>(*c) + shift));
+  }
+
+  std::vector<HidRecordedReport> out;
+  out.reserve(reports.size() + reports.size() / 8);
+  for (size_t i = 0; i < reports.size(); ++i) {
+    HidRecordedReport r = reports[i];
+    if (!pose_part(r)) {
+      out.push_back(std::move(r));
+      continue;
+    }
+    if (plan.garbage > 0.0 && u(rng) < plan.garbage) {
+      size_t len = 0;
+      do {
+        len = 1 + static_cast<size_t>(u(rng) * 80.0);
+      } while (sizes.count(len) != 0);
+      HidRecordedReport g{r.time_us, std::vector<uint8_t>(len)};
+      for (uint8_t& b : g.bytes) b = static_cast<uint8_t>(rng());
+      out.push_back(std::move(g));
+      ++injected->garbage;
+    }
+    if (plan.drop > 0.0 && u(rng) < plan.drop) {
+      ++injected->dropped;
+      continue;
+    }
+    if (plan.truncate > 0.0 && u(rng) < plan.truncate) {
+      const size_t keep = 1 + static_cast<size_t>(u(rng) * static_cast<double>(r.bytes.size() - 1));
+      r.bytes.resize(std::min(keep, r.bytes.size() - 1));
+      ++injected->truncated;
+      out.push_back(std::move(r));
+      continue;
+    }
+    if (plan.reorder > 0.0 && i + 1 < reports.size() && pose_part(reports[i + 1]) &&
+        u(rng) < plan.reorder) {
+      HidRecordedReport next = reports[i + 1];
+      next.time_us = r.time_us;
+      r.time_us = reports[i + 1].time_us;
+      out.push_back(std::move(next));
+      out.push_back(std::move(r));
+      ++injected->reordered;
+      ++i;
+      continue;
+    }
+    const bool dup = plan.duplicate > 0.0 && u(rng) < plan.duplicate;
+    out.push_back(r);
+    if (dup) {
+      out.push_back(std::move(r));
+      ++injected->duplicated;
+    }
+  }
+  HidRecordedDevice faulty = device;
+  faulty.reports = std::move(out);
+  return faulty;
+}
+
+}  // namespace pb
