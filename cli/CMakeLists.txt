@@ -8,6 +8,18 @@ add_library(pb_cli
   cmd_annotation.cc
 )
 target_link_libraries(pb_cli PUBLIC pb_simulators nlohmann_json::nlohmann_json)
+# .zae (zipped COLLADA) skeletons: libzip, found with pkg-config. Without it
+# LoadSkeleton says .zae is not supported in this build.
+find_package(PkgConfig QUIET)
+if(PKG_CONFIG_FOUND)
+  pkg_check_modules(LIBZIP QUIET IMPORTED_TARGET libzip)
+endif()
+if(LIBZIP_FOUND)
+  target_link_libraries(pb_cli PRIVATE PkgConfig::LIBZIP)
+  target_compile_definitions(pb_cli PRIVATE PB_HAVE_LIBZIP)
+else()
+  message(STATUS "libzip not found: posebridge will not read .zae archives")
+endif()
 pb_target_defaults(pb_cli)
 
 add_executable(posebridge main.cc)

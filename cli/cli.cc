@@ -31,7 +31,7 @@ Run 'posebridge COMMAND --help' for a command's options.
 Device URIs: hid:VID:PID[:SERIAL], hidraw:/dev/hidrawN, replay:FILE, sim:virtual-puppet
 )";
 
-constexpr const char* kSkeletonHelp = R"(usage: posebridge skeleton default [--json]
+constexpr const char* kSkeletonHelp = R"(usage: posebridge skeleton default|FILE.dae|FILE.zae [--json]
 
 Prints the joints (name, parent, rest local transform, rest model position)
 and the kinematic chains of a skeleton. Lengths in metres, rotations as

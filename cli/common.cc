@@ -1,12 +1,21 @@
 #include "cli/common.h"
 
 #include <atomic>
+#include <cctype>
+#include <cstdint>
 #include <csignal>
 #include <filesystem>
 #include <ostream>
+#include <string_view>
 
+#include "core/formats/collada_reader.h"
 #include "core/kinematics/forward_kinematics.h"
 #include "core/skeleton/default_humanoid.h"
+#include "core/skeleton/skeleton_builder.h"
+
+#ifdef PB_HAVE_LIBZIP
+#include <zip.h>
+#endif
 
 namespace pb::cli {
 namespace {
@@ -17,12 +26,128 @@ void OnSignal(int) { g_stop.store(true); }
 
 }  // namespace
 
+namespace {
+
+// A .zae is a zip archive whose manifest.xml names the root document:
+// <dae_root>./name.dae</dae_root>. Without a manifest, its only .dae.
+// Entries above this size are refused rather than allocated.
+constexpr uint64_t kMaxZaeEntryBytes = uint64_t{1} << 30;
+
+bool EndsWithNoCase(std::string_view s, std::string_view suffix) {
+  if (s.size() < suffix.size()) return false;
+  for (size_t i = 0; i < suffix.size(); ++i) {
+    const char a = s[s.size() - suffix.size() + i];
+    if (std::tolower(static_cast<unsigned char>(a)) != suffix[i]) return false;
+  }
+  return true;
+}
+
+Error FileError(ErrorCode code, std::string message, const std::string& file) {
+  return Error{code, std::move(message), file, 0, 0, -1, {}};
+}
+
+#ifdef PB_HAVE_LIBZIP
+Result<std::string> ReadZipEntry(zip_t* zip, const std::string& entry,
+                                 const std::string& archive) {
+  zip_stat_t st;
+  zip_stat_init(&st);
+  if (zip_stat(zip, entry.c_str(), 0, &st) != 0 || (st.valid & ZIP_STAT_SIZE) == 0) {
+    return Fail(FileError(ErrorCode::kNotFound, "the archive has no entry '" + entry + "'",
+                          archive));
+  }
+  if (st.size > kMaxZaeEntryBytes) {
+    return Fail(FileError(ErrorCode::kUnsupported,
+                          "entry '" + entry + "' is larger than 1 GiB", archive));
+  }
+  zip_file_t* file = zip_fopen(zip, entry.c_str(), 0);
+  if (file == nullptr) {
+    return Fail(FileError(ErrorCode::kCorrupt,
+                          "cannot open entry '" + entry + "': " + zip_strerror(zip), archive));
+  }
+  std::string bytes(static_cast<size_t>(st.size), '\0');
+  const zip_int64_t got = zip_fread(file, bytes.data(), st.size);
+  zip_fclose(file);
+  if (got < 0 || static_cast<zip_uint64_t>(got) != st.size) {
+    return Fail(FileError(ErrorCode::kCorrupt, "cannot read entry '" + entry + "'", archive));
+  }
+  return bytes;
+}
+
+Result<ColladaSkeleton> LoadZae(const std::string& path) {
+  int code = 0;
+  zip_t* zip = zip_open(path.c_str(), ZIP_RDONLY, &code);
+  if (zip == nullptr) {
+    zip_error_t error;
+    zip_error_init_with_code(&error, code);
+    const std::string why = zip_error_strerror(&error);
+    zip_error_fini(&error);
+    return Fail(FileError(code == ZIP_ER_NOENT ? ErrorCode::kNotFound : ErrorCode::kParse,
+                          "not a readable .zae (zip) archive: " + why, path));
+  }
+  struct Closer {
+    zip_t* z;
+    ~Closer() { zip_discard(z); }
+  } closer{zip};
+  std::string entry;
+  if (zip_name_locate(zip, "manifest.xml", 0) >= 0) {
+    auto manifest = ReadZipEntry(zip, "manifest.xml", path);
+    if (!manifest) return Fail(manifest.error());
+    const size_t open = manifest->find("<dae_root>");
+    const size_t close = manifest->find("</dae_root>");
+    if (open == std::string::npos || close == std::string::npos || close < open) {
+      return Fail(FileError(ErrorCode::kParse, "manifest.xml has no <dae_root>", path));
+    }
+    entry = manifest->substr(open + 10, close - open - 10);
+    const size_t first = entry.find_first_not_of(" \t\r\n");
+    const size_t last = entry.find_last_not_of(" \t\r\n");
+    entry = first == std::string::npos ? "" : entry.substr(first, last - first + 1);
+    if (const size_t hash = entry.find('#'); hash != std::string::npos) entry.resize(hash);
+    while (entry.rfind("./", 0) == 0) entry.erase(0, 2);
+  } else {
+    const zip_int64_t n = zip_get_num_entries(zip, 0);
+    for (zip_int64_t i = 0; i < n; ++i) {
+      const char* name = zip_get_name(zip, static_cast<zip_uint64_t>(i), 0);
+      if (name != nullptr && EndsWithNoCase(name, ".dae")) {
+        if (!entry.empty()) {
+          return Fail(FileError(ErrorCode::kParse,
+                                "no manifest.xml and more than one .dae in the archive", path));
+        }
+        entry = name;
+      }
+    }
+  }
+  if (entry.empty()) {
+    return Fail(FileError(ErrorCode::kParse, "the archive names no .dae document", path));
+  }
+  auto bytes = ReadZipEntry(zip, entry, path);
+  if (!bytes) return Fail(bytes.error());
+  return ReadColladaSkeleton(*bytes, path + "!/" + entry);
+}
+#else
+Result<ColladaSkeleton> LoadZae(const std::string& path) {
+  return Fail(FileError(ErrorCode::kUnsupported,
+                        "this posebridge was built without libzip, so it reads no .zae "
+                        "archive; unzip it and pass the .dae that manifest.xml names",
+                        path));
+}
+#endif
+
+}  // namespace
+
 Result<Skeleton> LoadSkeleton(const std::string& name) {
   if (name == kDefaultSkeletonName) return DefaultHumanoid();
-  return Fail(ErrorCode::kUnsupported,
-              "skeleton '" + name +
-                  "': only the built-in 'default' humanoid is available; reading "
-                  "skeletons from COLLADA files is not supported yet");
+  Result<ColladaSkeleton> collada = EndsWithNoCase(name, ".zae")
+                                        ? LoadZae(name)
+                                        : LoadColladaSkeleton(name);
+  if (!collada && collada.error().code == ErrorCode::kUnsupported &&
+      !EndsWithNoCase(name, ".zae") &&
+      collada.error().message.find("zip archive") != std::string::npos) {
+    collada = LoadZae(name);  // a .zae by another name
+  }
+  if (!collada) return Fail(collada.error());
+  auto skeleton = BuildSkeleton(collada->skeleton);
+  if (!skeleton) return Fail(skeleton.error().InFile(name));
+  return skeleton;
 }
 
 Json PoseLine(const Skeleton& skeleton, const Pose& pose, double t_s, int64_t frame,

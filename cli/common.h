@@ -24,7 +24,10 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailure = 1;
 inline constexpr int kExitUsage = 2;
 
-// "default" -> the default humanoid. COLLADA skeletons are not read yet.
+// "default" -> the default humanoid; any other name is a COLLADA file:
+// FILE.dae (core/formats/collada_reader.h, every root joint, the visual
+// scene's rest pose) or a FILE.zae archive (unzipped here with libzip: the
+// document that manifest.xml names).
 Result<Skeleton> LoadSkeleton(const std::string& name);
 
 // One pose as a JSON Lines object, the contract of `replay` and `sample`:

@@ -10,6 +10,7 @@ add_library(pb_core
   kinematics/joint_limits.cc
   animation/key_pose_track.cc
   formats/collada_writer.cc
+  formats/collada_reader.cc
   formats/anvil_spec.cc formats/anvil_annotation.cc formats/internal/anvil_xml.cc
 )
 target_include_directories(pb_core PUBLIC ${PROJECT_SOURCE_DIR})

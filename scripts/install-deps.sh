@@ -12,11 +12,11 @@ set -euo pipefail
 packages=(
   cmake ninja-build g++ pkg-config
   libeigen3-dev libpugixml-dev libexpected-dev nlohmann-json3-dev
-  libhidapi-dev libusb-1.0-0-dev
+  libhidapi-dev libusb-1.0-0-dev libzip-dev
   libgtest-dev libgmock-dev
 )
 case "${1:-}" in
-  --test) packages+=(libxml2-utils blender clang xxd) ;;
+  --test) packages+=(libxml2-utils blender libassimp-dev clang xxd) ;;
   --fuzz) packages+=(clang xxd) ;;
 esac
 

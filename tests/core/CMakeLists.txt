@@ -6,5 +6,15 @@ pb_add_test(file_test SOURCES io/file_test.cc LIBS pb_core)
 pb_add_test(anvil_spec_test SOURCES formats/anvil_spec_test.cc LIBS pb_core)
 pb_add_test(anvil_annotation_test SOURCES formats/anvil_annotation_test.cc LIBS pb_core)
 pb_add_test(collada_writer_test SOURCES formats/collada_writer_test.cc LIBS pb_core pugixml::pugixml)
+# The reader's conformance test also reads .zae through the CLI's LoadSkeleton.
+pb_add_test(collada_reader_test SOURCES formats/collada_reader_test.cc LIBS pb_core pb_cli)
+# Joint positions against assimp 5.2.5 (libassimp-dev); built only when found.
+find_package(assimp QUIET)
+if(assimp_FOUND)
+  pb_add_test(collada_assimp_test SOURCES formats/collada_assimp_test.cc
+              LIBS pb_core assimp::assimp LABELS assimp)
+else()
+  message(STATUS "assimp not found: collada_assimp_test is not built (apt-get install libassimp-dev)")
+endif()
 pb_add_test(blender_roundtrip_test SOURCES formats/blender_roundtrip_test.cc LIBS pb_core nlohmann_json::nlohmann_json LABELS blender)
 pb_add_test(joint_limits_test SOURCES kinematics/joint_limits_test.cc LIBS pb_core)

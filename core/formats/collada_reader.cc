@@ -1,0 +1,1007 @@
+#include "core/formats/collada_reader.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <deque>
+#include <numbers>
+#include <string>
+#include <unordered_map>
+#include <unordered_set>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
+#include <pugixml.hpp>
+
+#include "core/formats/internal/anvil_xml.h"
+#include "core/io/file.h"
+#include "core/math/quat.h"
+
+namespace pb {
+namespace {
+
+namespace ax = anvil_internal;
+
+using Mat3 = Eigen::Matrix3d;
+using Mat4 = Eigen::Matrix4d;
+
+constexpr std::string_view kNamespace141 =
+    "http://www.collada.org/2005/11/COLLADASchema";
+constexpr std::string_view kNamespace150 =
+    "http://www.collada.org/2008/03/COLLADASchema";
+
+// A stretch further than this from the identity makes a joint non-rigid.
+constexpr double kRigidTolerance = 1e-6;
+// Controllers may wrap controllers (<morph source="#skin">); at most this
+// many levels are followed.
+constexpr int kMaxControllerChain = 16;
+
+// The element name without a namespace prefix ("collada:node" -> "node").
+std::string_view LocalName(pugi::xml_node node) {
+  const std::string_view name = node.name();
+  const size_t colon = name.rfind(':');
+  return colon == std::string_view::npos ? name : name.substr(colon + 1);
+}
+
+bool Is(pugi::xml_node node, std::string_view local_name) {
+  return node.type() == pugi::node_element && LocalName(node) == local_name;
+}
+
+pugi::xml_node Child(pugi::xml_node parent, std::string_view local_name) {
+  for (pugi::xml_node c = parent.first_child(); c; c = c.next_sibling()) {
+    if (Is(c, local_name)) return c;
+  }
+  return {};
+}
+
+// The text of an element (pcdata and CDATA children, concatenated).
+std::string Text(pugi::xml_node node) {
+  std::string text;
+  for (pugi::xml_node c = node.first_child(); c; c = c.next_sibling()) {
+    if (c.type() == pugi::node_pcdata || c.type() == pugi::node_cdata) {
+      text += c.value();
+    }
+  }
+  return text;
+}
+
+bool IsXmlSpace(char c) {
+  return c == ' ' || c == '\t' || c == '\n' || c == '\r';
+}
+
+std::vector<std::string_view> Tokens(std::string_view text) {
+  std::vector<std::string_view> out;
+  size_t i = 0;
+  while (i < text.size()) {
+    while (i < text.size() && IsXmlSpace(text[i])) ++i;
+    const size_t start = i;
+    while (i < text.size() && !IsXmlSpace(text[i])) ++i;
+    if (i > start) out.push_back(text.substr(start, i - start));
+  }
+  return out;
+}
+
+std::string Attr(pugi::xml_node node, const char* name) {
+  return node.attribute(name).value();
+}
+
+Mat4 Translation(const Vec3& t) {
+  Mat4 m = Mat4::Identity();
+  m.topRightCorner<3, 1>() = t;
+  return m;
+}
+
+Mat4 Linear(const Mat3& l) {
+  Mat4 m = Mat4::Identity();
+  m.topLeftCorner<3, 3>() = l;
+  return m;
+}
+
+// The nearest rotation to `linear` (polar decomposition by SVD). For a
+// mirroring matrix (negative determinant) it is the nearest rotation after
+// flipping the axis of the smallest singular value.
+Mat3 NearestRotation(const Mat3& linear) {
+  const Eigen::JacobiSVD<Mat3> svd(linear,
+                                   Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Mat3 u = svd.matrixU();
+  const Mat3& v = svd.matrixV();
+  if ((u * v.transpose()).determinant() < 0.0) u.col(2) = -u.col(2);
+  return u * v.transpose();
+}
+
+Quat ToQuat(const Mat3& rotation) {
+  Quat q(rotation);
+  q.normalize();
+  return Canonicalize(q);
+}
+
+// A scene node after instancing: one per <node> reached from the visual
+// scene (a node placed by two <instance_node>s appears twice).
+struct SceneNode {
+  pugi::xml_node node;
+  int parent = -1;  // index into Reader::scene_, -1 under the visual scene
+  Mat4 world_document = Mat4::Identity();  // document units and axes
+};
+
+class Reader {
+ public:
+  Reader(const std::string& file, const ColladaReadOptions& options)
+      : file_(file), options_(options) {}
+
+  Result<ColladaSkeleton> Run(std::string_view bytes);
+
+ private:
+  Error At(ErrorCode code, std::string message, pugi::xml_node node) const {
+    return ax::NodeError(code, std::move(message), file_, utf8_, node);
+  }
+  void Note(std::string note) { out_.notes.push_back(std::move(note)); }
+
+  Result<void> ReadHeader(pugi::xml_node root);
+  void IndexIds(pugi::xml_node root);
+  pugi::xml_node ById(std::string_view url) const;
+  Result<std::vector<double>> Numbers(pugi::xml_node node,
+                                      size_t expected) const;
+  Result<Mat4> ElementMatrix(pugi::xml_node element) const;
+  Result<Mat4> NodeLocal(pugi::xml_node node) const;
+  Result<void> Walk(pugi::xml_node node, int parent, const Mat4& parent_world,
+                    int depth);
+  Result<void> ReadSkins();
+  Result<void> ReadSkin(pugi::xml_node instance, pugi::xml_node controller);
+  pugi::xml_node FindBySid(pugi::xml_node start, std::string_view sid) const;
+  pugi::xml_node FindSidPath(std::string_view path) const;
+  int InstanceOf(pugi::xml_node node) const;
+  Error NoSkeletonError(pugi::xml_node root, pugi::xml_node scene) const;
+  Result<void> BuildJoints(pugi::xml_node root, pugi::xml_node scene);
+
+  std::string file_;
+  ColladaReadOptions options_;
+  std::string utf8_;
+  pugi::xml_document doc_;
+  ColladaSkeleton out_;
+  std::unordered_map<std::string, pugi::xml_node> ids_;
+  std::vector<SceneNode> scene_;
+  // Per scene node: bound by a skin; the first skin's INV_BIND_MATRIX.
+  std::vector<bool> bound_;
+  std::vector<std::optional<Mat4>> inverse_bind_;
+  // Scene node indices of every instance of an XML <node>.
+  std::unordered_map<const void*, std::vector<int>> instances_;
+  // <instance_controller> elements with the scene node that holds them.
+  std::vector<std::pair<int, pugi::xml_node>> controllers_;
+  // XML nodes on the current walk path (for instance_node cycles).
+  std::vector<const void*> path_;
+  // Skins read so far; their joint indices are scene node indices until
+  // BuildJoints() maps them to joint indices.
+  std::vector<ColladaSkin> skins_;
+  // The instanced <visual_scene> (skins without <skeleton> search it).
+  pugi::xml_node scene_node_;
+};
+
+Result<void> Reader::ReadHeader(pugi::xml_node root) {
+  const std::string xmlns = Attr(root, "xmlns");
+  out_.version_attribute = Attr(root, "version");
+  const std::string& v = out_.version_attribute;
+  if (xmlns == kNamespace141) {
+    out_.version = "1.4.1";
+    if (!v.empty() && v.rfind("1.4", 0) != 0) {
+      Note("the root's version=\"" + v +
+           "\" does not match its COLLADA 1.4 namespace; read as 1.4.1");
+    }
+  } else if (xmlns == kNamespace150) {
+    out_.version = "1.5.0";
+    if (!v.empty() && v.rfind("1.5", 0) != 0) {
+      Note("the root's version=\"" + v +
+           "\" does not match its COLLADA 1.5 namespace; read as 1.5.0");
+    }
+  } else if (xmlns.empty() && (v.rfind("1.4", 0) == 0 || v.rfind("1.5", 0) == 0)) {
+    out_.version = v.rfind("1.4", 0) == 0 ? "1.4.1" : "1.5.0";
+    Note("the root element has no COLLADA namespace; read as " + out_.version +
+         " from version=\"" + v + "\"");
+  } else {
+    return Fail(At(ErrorCode::kUnsupported,
+                   "COLLADA version \"" + v + "\" (namespace \"" + xmlns +
+                       "\") is not supported: posebridge reads COLLADA 1.4.x "
+                       "(" + std::string(kNamespace141) + ") and 1.5 (" +
+                       std::string(kNamespace150) + ")",
+                   root));
+  }
+
+  const pugi::xml_node asset = Child(root, "asset");
+  const pugi::xml_node unit = Child(asset, "unit");
+  const std::string meter = Attr(unit, "meter");
+  if (!ax::TrimXmlSpace(meter).empty()) {
+    double m = 0.0;
+    if (!ax::ParseFiniteDouble(meter, &m) || m <= 0.0) {
+      return Fail(At(ErrorCode::kParse,
+                     "<unit meter=\"" + meter +
+                         "\"> is not a positive finite number",
+                     unit));
+    }
+    out_.unit_m = m;
+  }
+  const pugi::xml_node up = Child(asset, "up_axis");
+  const std::string up_text = Text(up);
+  const std::string_view axis = ax::TrimXmlSpace(up_text);
+  if (axis == "X_UP") {
+    out_.up_axis = ColladaUpAxis::kX;
+  } else if (axis == "Z_UP") {
+    out_.up_axis = ColladaUpAxis::kZ;
+  } else if (axis == "Y_UP" || axis.empty()) {
+    out_.up_axis = ColladaUpAxis::kY;
+  } else {
+    return Fail(At(ErrorCode::kParse,
+                   "<up_axis> is \"" + std::string(axis) +
+                       "\"; COLLADA allows X_UP, Y_UP and Z_UP",
+                   up));
+  }
+  // COLLADA: X_UP has right -Y, up +X, in +Z; Z_UP has right +X, up +Z,
+  // in -Y. Model space is Y_UP (right +X, up +Y, in +Z).
+  Mat3 axes = Mat3::Identity();
+  if (out_.up_axis == ColladaUpAxis::kX) {
+    axes << 0, -1, 0, 1, 0, 0, 0, 0, 1;
+  } else if (out_.up_axis == ColladaUpAxis::kZ) {
+    axes << 1, 0, 0, 0, 0, 1, 0, -1, 0;
+  }
+  out_.document_to_model = Linear(out_.unit_m * axes);
+  return {};
+}
+
+void Reader::IndexIds(pugi::xml_node root) {
+  // Iterative pre-order walk: deep documents must not overflow the stack.
+  pugi::xml_node n = root;
+  while (n) {
+    if (n.type() == pugi::node_element) {
+      const char* id = n.attribute("id").value();
+      if (*id != '\0') ids_.emplace(id, n);
+    }
+    if (n.first_child()) {
+      n = n.first_child();
+      continue;
+    }
+    while (n && n != root && !n.next_sibling()) n = n.parent();
+    if (!n || n == root) break;
+    n = n.next_sibling();
+  }
+}
+
+pugi::xml_node Reader::ById(std::string_view url) const {
+  url = ax::TrimXmlSpace(url);
+  if (url.size() < 2 || url[0] != '#') return {};
+  const auto it = ids_.find(std::string(url.substr(1)));
+  return it == ids_.end() ? pugi::xml_node() : it->second;
+}
+
+Result<std::vector<double>> Reader::Numbers(pugi::xml_node node,
+                                            size_t expected) const {
+  const std::string text = Text(node);
+  const std::vector<std::string_view> tokens = Tokens(text);
+  if (expected != 0 && tokens.size() != expected) {
+    return Fail(At(ErrorCode::kParse,
+                   "<" + std::string(LocalName(node)) + "> needs " +
+                       std::to_string(expected) + " numbers, has " +
+                       std::to_string(tokens.size()),
+                   node));
+  }
+  std::vector<double> values;
+  values.reserve(tokens.size());
+  for (std::string_view t : tokens) {
+    std::string_view digits = t;
+    if (!digits.empty() && digits[0] == '+') digits.remove_prefix(1);
+    double v = 0.0;
+    if (!ax::ParseFiniteDouble(digits, &v)) {
+      return Fail(At(ErrorCode::kParse,
+                     "<" + std::string(LocalName(node)) + ">: \"" +
+                         std::string(t) + "\" is not a finite number",
+                     node));
+    }
+    values.push_back(v);
+  }
+  return values;
+}
+
+Mat4 RowMajor4x4(const double* v) {
+  Mat4 m;
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) m(r, c) = v[4 * r + c];
+  }
+  return m;
+}
+
+// One transform element as a matrix; an empty optional-like identity for
+// elements that are not transforms is handled by the caller.
+Result<Mat4> Reader::ElementMatrix(pugi::xml_node e) const {
+  const std::string_view name = LocalName(e);
+  if (name == "translate") {
+    auto v = Numbers(e, 3);
+    if (!v) return Fail(v.error());
+    return Translation(Vec3((*v)[0], (*v)[1], (*v)[2]));
+  }
+  if (name == "rotate") {
+    auto v = Numbers(e, 4);
+    if (!v) return Fail(v.error());
+    const Vec3 axis((*v)[0], (*v)[1], (*v)[2]);
+    const double angle_rad = (*v)[3] * std::numbers::pi / 180.0;
+    if (axis.norm() == 0.0) {
+      if (angle_rad == 0.0) return Mat4(Mat4::Identity());
+      return Fail(At(ErrorCode::kParse, "<rotate> has a zero axis", e));
+    }
+    return Linear(AxisAngle(axis.normalized(), angle_rad).toRotationMatrix());
+  }
+  if (name == "scale") {
+    auto v = Numbers(e, 3);
+    if (!v) return Fail(v.error());
+    return Linear(Vec3((*v)[0], (*v)[1], (*v)[2]).asDiagonal());
+  }
+  if (name == "matrix") {
+    auto v = Numbers(e, 16);
+    if (!v) return Fail(v.error());
+    return RowMajor4x4(v->data());
+  }
+  if (name == "lookat") {
+    // Eye, interest point, up: the node sits at the eye and looks down its
+    // -Z at the interest point with +Y towards up (the camera convention
+    // COLLADA's <lookat> is made for).
+    auto v = Numbers(e, 9);
+    if (!v) return Fail(v.error());
+    const Vec3 eye((*v)[0], (*v)[1], (*v)[2]);
+    const Vec3 interest((*v)[3], (*v)[4], (*v)[5]);
+    const Vec3 up((*v)[6], (*v)[7], (*v)[8]);
+    const Vec3 forward = interest - eye;
+    const Vec3 right = forward.cross(up);
+    if (forward.norm() == 0.0 || right.norm() <= 1e-12 * forward.norm() * up.norm() ||
+        up.norm() == 0.0) {
+      return Fail(At(ErrorCode::kParse,
+                     "<lookat>: the eye equals the interest point, or the up "
+                     "vector is zero or parallel to the view direction",
+                     e));
+    }
+    const Vec3 f = forward.normalized();
+    const Vec3 r = right.normalized();
+    Mat3 l;
+    l.col(0) = r;
+    l.col(1) = r.cross(f);
+    l.col(2) = -f;
+    Mat4 m = Linear(l);
+    m.topRightCorner<3, 1>() = eye;
+    return m;
+  }
+  if (name == "skew") {
+    // RenderMan's Skew(angle, a, b): points move parallel to b so that the
+    // vector a turns by `angle` towards b. With n the unit part of a that is
+    // perpendicular to b and alpha a's angle from n towards b:
+    // p' = p + (tan(alpha + angle) - tan(alpha)) (n . p) b/|b|.
+    auto v = Numbers(e, 7);
+    if (!v) return Fail(v.error());
+    const double angle_rad = (*v)[0] * std::numbers::pi / 180.0;
+    const Vec3 a((*v)[1], (*v)[2], (*v)[3]);
+    const Vec3 b((*v)[4], (*v)[5], (*v)[6]);
+    if (a.norm() == 0.0 || b.norm() == 0.0) {
+      return Fail(At(ErrorCode::kParse, "<skew> has a zero axis", e));
+    }
+    const Vec3 bn = b.normalized();
+    const Vec3 an = a.normalized();
+    const Vec3 perpendicular = an - an.dot(bn) * bn;
+    if (perpendicular.norm() <= 1e-12) {
+      return Fail(At(ErrorCode::kParse,
+                     "<skew>: the rotation and translation axes are parallel",
+                     e));
+    }
+    const Vec3 n = perpendicular.normalized();
+    const double alpha = std::atan2(an.dot(bn), an.dot(n));
+    const double total = alpha + angle_rad;
+    if (std::abs(total) >= std::numbers::pi / 2.0 - 1e-12) {
+      return Fail(At(ErrorCode::kParse,
+                     "<skew>: the angle turns the rotation axis onto or past "
+                     "the translation axis",
+                     e));
+    }
+    const double k = std::tan(total) - std::tan(alpha);
+    return Linear(Mat3::Identity() + k * bn * n.transpose());
+  }
+  return Mat4(Mat4::Identity());
+}
+
+bool IsTransformElement(pugi::xml_node e) {
+  if (e.type() != pugi::node_element) return false;
+  const std::string_view n = LocalName(e);
+  return n == "translate" || n == "rotate" || n == "scale" || n == "matrix" ||
+         n == "lookat" || n == "skew";
+}
+
+Result<Mat4> Reader::NodeLocal(pugi::xml_node node) const {
+  Mat4 local = Mat4::Identity();
+  for (pugi::xml_node c = node.first_child(); c; c = c.next_sibling()) {
+    if (!IsTransformElement(c)) continue;
+    auto m = ElementMatrix(c);
+    if (!m) return Fail(m.error());
+    local = local * *m;
+  }
+  return local;
+}
+
+Result<void> Reader::Walk(pugi::xml_node node, int parent,
+                          const Mat4& parent_world, int depth) {
+  if (depth >= options_.max_depth) {
+    return Fail(At(ErrorCode::kUnsupported,
+                   "nodes nest deeper than " +
+                       std::to_string(options_.max_depth) + " levels",
+                   node));
+  }
+  if (static_cast<int64_t>(scene_.size()) >= options_.max_scene_nodes) {
+    return Fail(At(ErrorCode::kUnsupported,
+                   "the visual scene has more than " +
+                       std::to_string(options_.max_scene_nodes) +
+                       " nodes after instancing",
+                   node));
+  }
+  auto local = NodeLocal(node);
+  if (!local) return Fail(local.error());
+  const int index = static_cast<int>(scene_.size());
+  scene_.push_back(SceneNode{node, parent, parent_world * *local});
+  instances_[node.internal_object()].push_back(index);
+  path_.push_back(node.internal_object());
+  const Mat4 world = scene_.back().world_document;
+  for (pugi::xml_node c = node.first_child(); c; c = c.next_sibling()) {
+    if (Is(c, "node")) {
+      auto r = Walk(c, index, world, depth + 1);
+      if (!r) return r;
+    } else if (Is(c, "instance_node")) {
+      const std::string url = Attr(c, "url");
+      if (url.empty() || url[0] != '#') {
+        Note("instance_node url=\"" + url +
+             "\" refers to another document; skipped (external references "
+             "are not read)");
+        continue;
+      }
+      const pugi::xml_node target = ById(url);
+      if (!Is(target, "node")) {
+        return Fail(At(ErrorCode::kParse,
+                       "<instance_node url=\"" + url + "\"> names no <node>",
+                       c));
+      }
+      if (std::find(path_.begin(), path_.end(), target.internal_object()) !=
+          path_.end()) {
+        return Fail(At(ErrorCode::kParse,
+                       "<instance_node url=\"" + url +
+                           "\"> instances a node that contains it (a cycle)",
+                       c));
+      }
+      auto r = Walk(target, index, world, depth + 1);
+      if (!r) return r;
+    } else if (Is(c, "instance_controller")) {
+      controllers_.emplace_back(index, c);
+    }
+  }
+  path_.pop_back();
+  return {};
+}
+
+int Reader::InstanceOf(pugi::xml_node node) const {
+  const auto it = instances_.find(node.internal_object());
+  if (it == instances_.end() || it->second.empty()) return -1;
+  return it->second.front();
+}
+
+// Breadth-first search for a <node sid="sid"> at or below `start`
+// (following <instance_node>s), as COLLADA resolves skin joints.
+pugi::xml_node Reader::FindBySid(pugi::xml_node start,
+                                 std::string_view sid) const {
+  std::deque<pugi::xml_node> queue{start};
+  std::unordered_set<const void*> seen{start.internal_object()};
+  while (!queue.empty()) {
+    const pugi::xml_node n = queue.front();
+    queue.pop_front();
+    if (Is(n, "node") && n.attribute("sid").value() == sid) return n;
+    for (pugi::xml_node c = n.first_child(); c; c = c.next_sibling()) {
+      pugi::xml_node next;
+      if (Is(c, "node")) {
+        next = c;
+      } else if (Is(c, "instance_node")) {
+        next = ById(Attr(c, "url"));
+        if (!Is(next, "node")) continue;
+      } else {
+        continue;
+      }
+      if (seen.insert(next.internal_object()).second) queue.push_back(next);
+    }
+  }
+  return {};
+}
+
+// "id/sid/sid" (a COLLADA 1.5 SIDREF): the element with the id, then each
+// sid below the previous one.
+pugi::xml_node Reader::FindSidPath(std::string_view path) const {
+  const size_t slash = path.find('/');
+  if (slash == std::string_view::npos) return {};
+  pugi::xml_node n = ById("#" + std::string(path.substr(0, slash)));
+  std::string_view rest = path.substr(slash + 1);
+  while (n && !rest.empty()) {
+    const size_t next = rest.find('/');
+    n = FindBySid(n, rest.substr(0, next));
+    rest = next == std::string_view::npos ? std::string_view()
+                                          : rest.substr(next + 1);
+  }
+  return n;
+}
+
+Result<void> Reader::ReadSkins() {
+  for (const auto& [holder, instance] : controllers_) {
+    (void)holder;
+    const std::string url = Attr(instance, "url");
+    pugi::xml_node controller = ById(url);
+    pugi::xml_node skin;
+    for (int level = 0; level < kMaxControllerChain && Is(controller, "controller");
+         ++level) {
+      skin = Child(controller, "skin");
+      if (skin) break;
+      const pugi::xml_node morph = Child(controller, "morph");
+      controller = ById(Attr(morph, "source"));
+    }
+    if (!skin) {
+      if (!Is(ById(url), "controller")) {
+        Note("<instance_controller url=\"" + url +
+             "\"> names no <controller>; skipped");
+      }
+      continue;
+    }
+    auto r = ReadSkin(instance, controller);
+    if (!r) return r;
+  }
+  return {};
+}
+
+Result<void> Reader::ReadSkin(pugi::xml_node instance,
+                              pugi::xml_node controller) {
+  const pugi::xml_node skin = Child(controller, "skin");
+  ColladaSkin s;
+  s.controller_id = Attr(controller, "id");
+  s.instance_controller_url = Attr(instance, "url");
+  if (const pugi::xml_node bsm = Child(skin, "bind_shape_matrix")) {
+    auto v = Numbers(bsm, 16);
+    if (!v) return Fail(v.error());
+    s.bind_shape_matrix = RowMajor4x4(v->data());
+  }
+  std::vector<pugi::xml_node> roots;
+  for (pugi::xml_node c = instance.first_child(); c; c = c.next_sibling()) {
+    if (!Is(c, "skeleton")) continue;
+    const std::string u(ax::TrimXmlSpace(Text(c)));
+    s.skeleton_urls.push_back(u);
+    const pugi::xml_node root = ById(u);
+    if (root) {
+      roots.push_back(root);
+    } else {
+      Note("skin '" + s.controller_id + "': <skeleton>" + u +
+           "</skeleton> names no element; ignored");
+    }
+  }
+
+  const pugi::xml_node joints = Child(skin, "joints");
+  pugi::xml_node joint_source, matrix_source;
+  for (pugi::xml_node in = joints.first_child(); in; in = in.next_sibling()) {
+    if (!Is(in, "input")) continue;
+    const std::string semantic = Attr(in, "semantic");
+    const pugi::xml_node src = ById(Attr(in, "source"));
+    if (semantic != "JOINT" && semantic != "INV_BIND_MATRIX") continue;
+    if (!Is(src, "source")) {
+      return Fail(At(ErrorCode::kParse,
+                     "<input semantic=\"" + semantic + "\" source=\"" +
+                         Attr(in, "source") + "\"> names no <source>",
+                     in));
+    }
+    (semantic == "JOINT" ? joint_source : matrix_source) = src;
+  }
+  if (!joint_source) {
+    Note("skin '" + s.controller_id +
+         "' has no <joints><input semantic=\"JOINT\">; skipped");
+    return {};
+  }
+  enum class Kind { kName, kIdref, kSidref } kind = Kind::kName;
+  pugi::xml_node array = Child(joint_source, "Name_array");
+  if (!array) {
+    array = Child(joint_source, "IDREF_array");
+    kind = Kind::kIdref;
+  }
+  if (!array) {
+    array = Child(joint_source, "SIDREF_array");
+    kind = Kind::kSidref;
+  }
+  if (!array) {
+    return Fail(At(ErrorCode::kParse,
+                   "the JOINT source has no Name_array, IDREF_array or "
+                   "SIDREF_array",
+                   joint_source));
+  }
+  const std::string names_text = Text(array);
+  for (std::string_view t : Tokens(names_text)) s.joint_names.emplace_back(t);
+
+  if (matrix_source) {
+    const pugi::xml_node floats = Child(matrix_source, "float_array");
+    auto v = Numbers(floats, 0);
+    if (!v) return Fail(v.error());
+    if (v->size() != 16 * s.joint_names.size()) {
+      return Fail(At(ErrorCode::kParse,
+                     "INV_BIND_MATRIX source has " + std::to_string(v->size()) +
+                         " numbers; " + std::to_string(s.joint_names.size()) +
+                         " joints need " +
+                         std::to_string(16 * s.joint_names.size()),
+                     floats ? floats : matrix_source));
+    }
+    for (size_t j = 0; j < s.joint_names.size(); ++j) {
+      s.inverse_bind_matrices.push_back(RowMajor4x4(v->data() + 16 * j));
+    }
+  } else {
+    Note("skin '" + s.controller_id + "' has no INV_BIND_MATRIX input");
+  }
+
+  const pugi::xml_node scene_root = scene_node_;
+  for (size_t j = 0; j < s.joint_names.size(); ++j) {
+    const std::string& name = s.joint_names[j];
+    pugi::xml_node found;
+    const char* how = "";
+    auto by_sid = [&]() {
+      if (roots.empty()) return FindBySid(scene_root, name);
+      for (pugi::xml_node r : roots) {
+        if (pugi::xml_node n = FindBySid(r, name)) return n;
+      }
+      return pugi::xml_node();
+    };
+    auto by_id = [&]() {
+      const pugi::xml_node n = ById("#" + name);
+      return Is(n, "node") ? n : pugi::xml_node();
+    };
+    if (kind == Kind::kName) {
+      found = by_sid();
+      if (!found && (found = by_id())) how = "its id";
+    } else if (kind == Kind::kIdref) {
+      found = by_id();
+      if (!found && (found = by_sid())) how = "a sid";
+    } else {
+      found = name.find('/') != std::string::npos ? FindSidPath(name) : by_sid();
+    }
+    if (!found && kind != Kind::kSidref) {
+      // Old exporters write node names; accept them, with a note.
+      for (const SceneNode& n : scene_) {
+        if (Attr(n.node, "name") == name) {
+          found = n.node;
+          how = "its name attribute";
+          break;
+        }
+      }
+    }
+    int instance_index = found ? InstanceOf(found) : -1;
+    if (!found) {
+      Note("skin '" + s.controller_id + "': joint \"" + name +
+           "\" names no node; left unbound");
+    } else if (instance_index < 0) {
+      Note("skin '" + s.controller_id + "': joint \"" + name +
+           "\" names a node that is not in the visual scene; left unbound");
+    } else {
+      if (*how != '\0') {
+        Note("skin '" + s.controller_id + "': joint \"" + name +
+             "\" found by " + how);
+      }
+      const auto u = static_cast<size_t>(instance_index);
+      bound_[u] = true;
+      if (j < s.inverse_bind_matrices.size()) {
+        const Mat4& ibm = s.inverse_bind_matrices[j];
+        if (!inverse_bind_[u]) {
+          inverse_bind_[u] = ibm;
+        } else if ((*inverse_bind_[u] - ibm).cwiseAbs().maxCoeff() > 1e-9) {
+          Note("joint \"" + name + "\": skin '" + s.controller_id +
+               "' gives another INV_BIND_MATRIX than an earlier skin; the "
+               "first is kept");
+        }
+      }
+    }
+    s.joints.push_back(instance_index);
+  }
+  skins_.push_back(std::move(s));
+  return {};
+}
+
+bool HasKinematics(pugi::xml_node root) {
+  for (const char* lib : {"library_kinematics_models", "library_joints",
+                          "library_articulated_systems",
+                          "library_kinematics_scenes"}) {
+    if (Child(root, lib)) return true;
+  }
+  return false;
+}
+
+Error Reader::NoSkeletonError(pugi::xml_node root,
+                              pugi::xml_node scene) const {
+  std::string message = "no skeleton: ";
+  if (scene) {
+    message += "visual scene '" + Attr(scene, "id") + "' has " +
+               std::to_string(scene_.size()) +
+               " node(s) but none with type=\"JOINT\", and no skin "
+               "controller binds one";
+  } else {
+    message += "the document has no <visual_scene>";
+  }
+  if (HasKinematics(root)) {
+    message +=
+        "; its joints are COLLADA 1.5 kinematics (<library_joints>, "
+        "<library_kinematics_models>), which posebridge does not import yet "
+        "(a later version reads <library_kinematics_models>)";
+  } else {
+    message += " (an animation- or geometry-only document)";
+  }
+  return At(ErrorCode::kUnsupported, std::move(message), scene ? scene : root);
+}
+
+Result<void> Reader::BuildJoints(pugi::xml_node root, pugi::xml_node scene) {
+  const size_t n = scene_.size();
+  std::vector<int> joint_of(n, -1);
+  std::vector<int> scene_of;  // joint -> scene node
+  for (size_t i = 0; i < n; ++i) {
+    const bool typed = Attr(scene_[i].node, "type") == "JOINT";
+    if (!typed && !bound_[i]) continue;
+    joint_of[i] = static_cast<int>(scene_of.size());
+    scene_of.push_back(static_cast<int>(i));
+  }
+  if (scene_of.empty()) return Fail(NoSkeletonError(root, scene));
+
+  // Every joint, named, with its parent joint and root.
+  struct Candidate {
+    ColladaJoint joint;
+    int scene = -1;
+    int root = -1;  // index of the root joint
+  };
+  std::vector<Candidate> all;
+  all.reserve(scene_of.size());
+  std::unordered_set<std::string> used;
+  for (size_t j = 0; j < scene_of.size(); ++j) {
+    const SceneNode& sn = scene_[static_cast<size_t>(scene_of[j])];
+    Candidate c;
+    c.scene = scene_of[j];
+    ColladaJoint& joint = c.joint;
+    joint.id = Attr(sn.node, "id");
+    joint.sid = Attr(sn.node, "sid");
+    joint.collada_name = Attr(sn.node, "name");
+    joint.typed_joint = Attr(sn.node, "type") == "JOINT";
+    if (!joint.typed_joint) {
+      Note("node '" + (joint.id.empty() ? joint.collada_name : joint.id) +
+           "' is not type=\"JOINT\" but a skin binds it; read as a joint");
+    }
+    ptrdiff_t offset = sn.node.offset_debug();
+    if (offset > 0) --offset;
+    int64_t column = 0;
+    if (offset >= 0) LineColumnAt(utf8_, offset, &joint.line, &column);
+    for (int p = sn.parent; p >= 0; p = scene_[static_cast<size_t>(p)].parent) {
+      if (joint_of[static_cast<size_t>(p)] >= 0) {
+        joint.parent = joint_of[static_cast<size_t>(p)];
+        break;
+      }
+    }
+    c.root = joint.parent < 0 ? static_cast<int>(j)
+                              : all[static_cast<size_t>(joint.parent)].root;
+    std::string base = !joint.collada_name.empty() ? joint.collada_name
+                       : !joint.id.empty()         ? joint.id
+                       : !joint.sid.empty()        ? joint.sid
+                                                   : "joint" + std::to_string(j);
+    std::string name = base;
+    if (used.count(name) != 0) {
+      if (!joint.id.empty() && used.count(joint.id) == 0) {
+        name = joint.id;
+      } else {
+        for (int k = 2; used.count(name) != 0; ++k) {
+          name = base + "_" + std::to_string(k);
+        }
+      }
+      Note("joint \"" + base + "\" (line " + std::to_string(joint.line) +
+           ") is named \"" + name + "\": the name was taken");
+    }
+    used.insert(name);
+    joint.name = std::move(name);
+    all.push_back(std::move(c));
+  }
+
+  // Keep the chosen skeleton.
+  std::vector<bool> keep(all.size(), true);
+  if (!options_.root.empty()) {
+    int chosen = -1;
+    std::string available;
+    for (size_t j = 0; j < all.size(); ++j) {
+      const ColladaJoint& r = all[j].joint;
+      if (r.parent >= 0) continue;
+      if (r.id == options_.root || r.sid == options_.root ||
+          r.collada_name == options_.root || r.name == options_.root) {
+        chosen = static_cast<int>(j);
+        break;
+      }
+      available += (available.empty() ? "" : ", ") + r.name;
+    }
+    if (chosen < 0) {
+      Error e = At(ErrorCode::kNotFound,
+                   "no root joint has the id, sid or name '" + options_.root +
+                       "' (root joints: " + available + ")",
+                   scene);
+      return Fail(std::move(e));
+    }
+    for (size_t j = 0; j < all.size(); ++j) keep[j] = all[j].root == chosen;
+  }
+  std::vector<int> new_index(all.size(), -1);
+  for (size_t j = 0; j < all.size(); ++j) {
+    if (!keep[j]) continue;
+    new_index[j] = static_cast<int>(out_.joints.size());
+    ColladaJoint joint = std::move(all[j].joint);
+    if (joint.parent >= 0) joint.parent = new_index[static_cast<size_t>(joint.parent)];
+    const SceneNode& sn = scene_[static_cast<size_t>(all[j].scene)];
+    joint.model_matrix = out_.document_to_model * sn.world_document;
+    joint.model_position_m = joint.model_matrix.topRightCorner<3, 1>();
+    const Mat3 linear = joint.model_matrix.topLeftCorner<3, 3>();
+    const Mat3 rotation = NearestRotation(linear);
+    joint.stretch = rotation.transpose() * linear / out_.unit_m;
+    if ((joint.stretch - Mat3::Identity()).cwiseAbs().maxCoeff() >
+        kRigidTolerance) {
+      const Eigen::Vector3d sv =
+          Eigen::JacobiSVD<Mat3>(joint.stretch).singularValues();
+      char stretch[96];
+      std::snprintf(stretch, sizeof stretch, "%.6g, %.6g, %.6g", sv[0], sv[1], sv[2]);
+      Note("joint \"" + joint.name + "\" is not rigid (world stretch " + stretch +
+           (linear.determinant() < 0 ? ", mirrored" : "") +
+           "): positions keep it, its rest rotation is the nearest rotation");
+    }
+    const std::optional<Mat4>& ibm = inverse_bind_[static_cast<size_t>(all[j].scene)];
+    if (ibm) {
+      joint.inverse_bind_matrix = *ibm;
+      if (std::abs(ibm->determinant()) < 1e-300 ||
+          !ibm->allFinite()) {
+        return Fail(At(ErrorCode::kParse,
+                       "joint \"" + joint.name +
+                           "\": its INV_BIND_MATRIX is singular",
+                       sn.node));
+      }
+      const Mat4 bind = out_.document_to_model * ibm->inverse();
+      joint.bind_model = Transform{bind.topRightCorner<3, 1>(),
+                                   ToQuat(NearestRotation(bind.topLeftCorner<3, 3>()))};
+    }
+    out_.joints.push_back(std::move(joint));
+  }
+  for (ColladaSkin& s : skins_) {
+    for (int& j : s.joints) {
+      if (j < 0) continue;
+      const int candidate = joint_of[static_cast<size_t>(j)];
+      j = candidate < 0 ? -1 : new_index[static_cast<size_t>(candidate)];
+    }
+  }
+  out_.skins = std::move(skins_);
+
+  // The world transforms of the chosen rest pose, then rigid rest locals.
+  const size_t count = out_.joints.size();
+  std::vector<Mat4> world(count);
+  for (size_t j = 0; j < count; ++j) {
+    const ColladaJoint& joint = out_.joints[j];
+    world[j] = joint.model_matrix;
+    if (options_.rest_pose != ColladaRestPose::kBindPose) continue;
+    if (joint.inverse_bind_matrix) {
+      world[j] = out_.document_to_model * joint.inverse_bind_matrix->inverse();
+    } else if (joint.parent >= 0) {
+      const auto p = static_cast<size_t>(joint.parent);
+      world[j] = world[p] * out_.joints[p].model_matrix.inverse() *
+                 joint.model_matrix;
+    }
+  }
+  std::vector<Mat3> rotation(count);
+  std::vector<Transform> rest(count);
+  for (size_t j = 0; j < count; ++j) {
+    rotation[j] = NearestRotation(world[j].topLeftCorner<3, 3>());
+    const Vec3 position = world[j].topRightCorner<3, 1>();
+    const int parent = out_.joints[j].parent;
+    if (parent < 0) {
+      rest[j] = Transform{position, ToQuat(rotation[j])};
+    } else {
+      const auto p = static_cast<size_t>(parent);
+      const Mat3 rp_t = rotation[p].transpose();
+      rest[j] = Transform{rp_t * (position - world[p].topRightCorner<3, 1>()),
+                          ToQuat(rp_t * rotation[j])};
+    }
+  }
+
+  // The RawSkeleton tree.
+  std::vector<std::vector<size_t>> children(count);
+  for (size_t j = 0; j < count; ++j) {
+    const int p = out_.joints[j].parent;
+    if (p >= 0) {
+      children[static_cast<size_t>(p)].push_back(j);
+    } else {
+      out_.roots.push_back(out_.joints[j].id.empty() ? out_.joints[j].name
+                                                     : out_.joints[j].id);
+    }
+  }
+  // Depth is bounded by max_depth, so recursion is safe.
+  auto make = [&](auto&& self, size_t j) -> RawJoint {
+    RawJoint raw;
+    raw.name = out_.joints[j].name;
+    raw.rest_local = rest[j];
+    for (size_t c : children[j]) raw.children.push_back(self(self, c));
+    return raw;
+  };
+  for (size_t j = 0; j < count; ++j) {
+    if (out_.joints[j].parent < 0) out_.skeleton.roots.push_back(make(make, j));
+  }
+  return {};
+}
+
+Result<ColladaSkeleton> Reader::Run(std::string_view bytes) {
+  if (bytes.size() >= 4 && bytes.substr(0, 4) == std::string_view("PK\x03\x04", 4)) {
+    return Fail(Error{ErrorCode::kUnsupported,
+                      "a zip archive (.zae): core reads no zip; extract the "
+                      "document that manifest.xml names (the posebridge CLI "
+                      "does) and read that",
+                      file_, 0, 0, 0, {}});
+  }
+  ax::TextEncoding encoding;
+  auto text = ax::DecodeToUtf8(bytes, &encoding, file_);
+  if (!text) return Fail(text.error());
+  utf8_ = std::move(*text);
+  auto loaded = ax::LoadUtf8(&doc_, utf8_, file_);
+  if (!loaded) return Fail(loaded.error());
+  const pugi::xml_node root = doc_.document_element();
+  if (!Is(root, "COLLADA")) {
+    return Fail(At(ErrorCode::kParse,
+                   "not a COLLADA document: the root element is <" +
+                       std::string(root.name()) + ">",
+                   root));
+  }
+  auto header = ReadHeader(root);
+  if (!header) return Fail(header.error());
+  IndexIds(root);
+
+  pugi::xml_node scene;
+  const pugi::xml_node instance =
+      Child(Child(root, "scene"), "instance_visual_scene");
+  if (instance) {
+    scene = ById(Attr(instance, "url"));
+    if (!Is(scene, "visual_scene")) {
+      return Fail(At(ErrorCode::kParse,
+                     "<instance_visual_scene url=\"" + Attr(instance, "url") +
+                         "\"> names no <visual_scene>",
+                     instance));
+    }
+  } else {
+    scene = Child(Child(root, "library_visual_scenes"), "visual_scene");
+    if (scene) {
+      Note("no <scene><instance_visual_scene>; read the first visual scene '" +
+           Attr(scene, "id") + "'");
+    }
+  }
+  if (!scene) return Fail(NoSkeletonError(root, scene));
+  out_.visual_scene_id = Attr(scene, "id");
+  scene_node_ = scene;
+  path_.push_back(scene.internal_object());
+  for (pugi::xml_node c = scene.first_child(); c; c = c.next_sibling()) {
+    if (!Is(c, "node")) continue;
+    auto r = Walk(c, -1, Mat4::Identity(), 1);
+    if (!r) return Fail(r.error());
+  }
+  path_.pop_back();
+  bound_.assign(scene_.size(), false);
+  inverse_bind_.assign(scene_.size(), std::nullopt);
+  auto skins = ReadSkins();
+  if (!skins) return Fail(skins.error());
+  auto built = BuildJoints(root, scene);
+  if (!built) return Fail(built.error());
+  return std::move(out_);
+}
+
+}  // namespace
+
+Result<ColladaSkeleton> ReadColladaSkeleton(std::string_view bytes,
+                                            const std::string& file_for_errors,
+                                            const ColladaReadOptions& options) {
+  Reader reader(file_for_errors, options);
+  return reader.Run(bytes);
+}
+
+Result<ColladaSkeleton> LoadColladaSkeleton(const std::string& path,
+                                            const ColladaReadOptions& options) {
+  auto bytes = ReadFile(path);
+  if (!bytes) return Fail(bytes.error());
+  return ReadColladaSkeleton(*bytes, path, options);
+}
+
+}  // namespace pb

@@ -1,0 +1,185 @@
+// core/formats/collada_reader.h: skeletons in from COLLADA 1.4.1 and 1.5.
+//
+// Reads the joint hierarchy that Maya, 3ds Max, Softimage, Blender and
+// posebridge's own writer (core/formats/collada_writer.h) put into a COLLADA
+// document, and returns it as an editable RawSkeleton in posebridge's model
+// space (metres, right-handed, Y up) plus what the file said about it.
+//
+// What is a joint: every <node type="JOINT"> of the visual scene that
+// <scene><instance_visual_scene> names (the first <visual_scene> when there is
+// no <scene>), including nodes of <library_nodes> (or anywhere else in the
+// document) placed with <instance_node url="#id">, and every node that a
+// skin controller instanced in that scene binds even when its type is NODE.
+// A joint's parent is its nearest joint ancestor; the transforms of non-joint
+// nodes in between (and above a root joint) are folded into its rest_local.
+//
+// Transforms: every <translate>, <rotate> (degrees), <matrix> (row-major),
+// <scale>, <lookat> and <skew> (RenderMan style, degrees) of a node is
+// applied in document order, so Maya's translate / jointOrientZ/Y/X /
+// rotateZ/Y/X / rotateAxis* stacks come out as Maya shows them. <unit meter>
+// scales to metres and <up_axis> (X_UP, Y_UP, Z_UP) is turned into Y up.
+//
+// Non-rigid transforms: a RawJoint's rest transform is rigid. The reader
+// keeps every joint's full world matrix (ColladaJoint::model_matrix), so
+// model-space joint positions are exact whatever scale, skew or lookat the
+// file holds: a joint's rest translation is its world position expressed in
+// its parent's rigid frame, i.e. the parent's scale is baked into the child
+// translations. The rest rotation is the nearest rotation to the world
+// linear part (polar decomposition); what it left out is kept per joint in
+// ColladaJoint::stretch and each non-rigid joint gets a note.
+//
+// Skins: for every <instance_controller> in the scene whose controller is a
+// <skin> (directly or under <morph>s), joint names are resolved as COLLADA
+// says: Name_array entries are sids searched breadth-first below each
+// <skeleton> root (the whole scene when there is none), then ids, then node
+// names; IDREF_array entries are ids, then sids; SIDREF_array entries are
+// "id/sid/..." paths or bare sids. The INV_BIND_MATRIX of each joint and the
+// skin's bind_shape_matrix are reported as written. With
+// ColladaRestPose::kBindPose a bound joint's world transform is
+// inverse(INV_BIND_MATRIX) instead of its visual-scene transform.
+//
+// Out of scope, with a kUnsupported error that says so: documents with no
+// joint (animation-only scenes; COLLADA 1.5 kinematics files that describe
+// their joints in <library_kinematics_models>/<library_joints>, which a later
+// version imports), COLLADA 1.3 and older, and .zae archives passed as bytes
+// (the CLI unzips them; see cli/common.cc). External references
+// (<instance_node url="other.dae#id">) are skipped with a note.
+//
+// Joint names: the node's name attribute, else its id, else its sid. A name
+// that is taken already (two skeletons with equal names, a node instanced
+// twice) becomes the node's id when that is free, else gets "_2", "_3", ...;
+// every renaming gets a note. The file's own id, sid and name stay in
+// ColladaJoint.
+//
+// Errors: pb::Error with the file, 1-based line and column and the element
+// path (e.g. /COLLADA/library_visual_scenes/visual_scene[1]/node[4]/rotate[2]).
+// kParse for malformed XML or COLLADA (wrong value counts, non-finite
+// numbers, broken #id references, instance_node cycles), kUnsupported as
+// above, kNotFound when ColladaReadOptions::root names no root.
+//
+// Ownership: the functions borrow their arguments and return values.
+// Thread safety: pure functions; call from any thread.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/math/transform.h"
+#include "core/result.h"
+#include "core/skeleton/raw_skeleton.h"
+
+namespace pb {
+
+enum class ColladaUpAxis { kX, kY, kZ };
+
+enum class ColladaRestPose {
+  // rest_local = the joint's transform in the visual scene (default).
+  kVisualScene,
+  // Joints a skin binds get their bind pose, inverse(INV_BIND_MATRIX) of
+  // the first skin that binds them; the others keep their visual-scene
+  // transform relative to their parent.
+  kBindPose,
+};
+
+struct ColladaReadOptions {
+  // Keep only the skeleton whose root joint has this id, sid, name
+  // attribute or joint name. Empty (default): every root joint, all under
+  // one RawSkeleton.
+  std::string root;
+  ColladaRestPose rest_pose = ColladaRestPose::kVisualScene;
+  // Limits against hostile input: element nesting (node in node, through
+  // instance_node too) and the number of scene nodes after instancing.
+  int max_depth = 256;
+  int max_scene_nodes = 200'000;
+};
+
+// One joint, in the order of ColladaSkeleton::joints: depth-first, parents
+// before children, the same order BuildSkeleton() gives the RawSkeleton.
+struct ColladaJoint {
+  // The RawJoint's name (unique within the skeleton; see the header).
+  std::string name;
+  // The node's attributes as written ("" when absent).
+  std::string id;
+  std::string sid;
+  std::string collada_name;
+  // Index of the parent joint in ColladaSkeleton::joints; -1 for a root.
+  int parent = -1;
+  // Where the <node> element starts in the (UTF-8) document, 1-based.
+  int64_t line = 0;
+  // false when the node is not type="JOINT" but a skin binds it.
+  bool typed_joint = true;
+  // The node's full world matrix in the visual scene, in model space
+  // (metres, Y up; column vectors), with any scale or skew the file has.
+  Eigen::Matrix4d model_matrix = Eigen::Matrix4d::Identity();
+  // model_matrix's translation: the joint's world position, metres.
+  Vec3 model_position_m = Vec3::Zero();
+  // rotation^T * (world linear part / unit): identity for a rigid joint,
+  // else the scale/skew that the rigid rest transform leaves out.
+  Eigen::Matrix3d stretch = Eigen::Matrix3d::Identity();
+  // The INV_BIND_MATRIX of the first skin that binds the joint, as written
+  // (document units and axes, column vectors); absent when no skin binds it.
+  std::optional<Eigen::Matrix4d> inverse_bind_matrix;
+  // inverse(inverse_bind_matrix) converted to model space (metres, Y up),
+  // rigid part; absent when no skin binds the joint.
+  std::optional<Transform> bind_model;
+};
+
+// One skin controller instanced in the scene.
+struct ColladaSkin {
+  std::string controller_id;           // the <controller> holding the <skin>
+  std::string instance_controller_url;  // as written, e.g. "#boyShape-skin"
+  // The <skeleton> URIs of the instance_controller, as written.
+  std::vector<std::string> skeleton_urls;
+  // bind_shape_matrix as written (document units and axes); identity when
+  // absent.
+  Eigen::Matrix4d bind_shape_matrix = Eigen::Matrix4d::Identity();
+  // The JOINT source's entries as written, and per entry the index into
+  // ColladaSkeleton::joints (-1 when it names no node of the scene, or a
+  // joint that ColladaReadOptions::root left out).
+  std::vector<std::string> joint_names;
+  std::vector<int> joints;
+  // Per entry: the INV_BIND_MATRIX as written (column vectors).
+  std::vector<Eigen::Matrix4d> inverse_bind_matrices;
+};
+
+struct ColladaSkeleton {
+  // Metres, Y up. rest_local per ColladaReadOptions::rest_pose. No chains
+  // (COLLADA has none) and free joint limits.
+  RawSkeleton skeleton;
+  // "1.4.1" or "1.5.0", from the root element's namespace.
+  std::string version;
+  // The root element's version attribute as written ("1.4.1", "1.4.0", ...).
+  std::string version_attribute;
+  // Metres per document unit (<unit meter>; 1 when absent or empty).
+  double unit_m = 1.0;
+  ColladaUpAxis up_axis = ColladaUpAxis::kY;
+  // Maps document coordinates to model space: scale by unit_m, rotate the
+  // up axis to +Y. model = document_to_model * document.
+  Eigen::Matrix4d document_to_model = Eigen::Matrix4d::Identity();
+  std::string visual_scene_id;
+  std::vector<ColladaJoint> joints;
+  // The ids of the root joints, in order (joint names where a root has no
+  // id).
+  std::vector<std::string> roots;
+  std::vector<ColladaSkin> skins;
+  // Things a user may want to know: renamed joints, non-rigid joints,
+  // skipped references, unresolved skin joints. One sentence each.
+  std::vector<std::string> notes;
+};
+
+// Reads a COLLADA document from `bytes` (UTF-8, or UTF-16 with a BOM).
+// `file_for_errors` goes into errors and notes only.
+Result<ColladaSkeleton> ReadColladaSkeleton(
+    std::string_view bytes, const std::string& file_for_errors,
+    const ColladaReadOptions& options = {});
+
+// ReadFile(path), then ReadColladaSkeleton. A .zae (zip) archive fails with
+// kUnsupported: core reads no zip; the CLI extracts the document.
+Result<ColladaSkeleton> LoadColladaSkeleton(
+    const std::string& path, const ColladaReadOptions& options = {});
+
+}  // namespace pb
