@@ -14,6 +14,13 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
+ReplayOptions Pacing(double speed, bool fast) {
+  ReplayOptions o;
+  o.speed = speed;
+  o.fast = fast;
+  return o;
+}
+
 std::vector<JointFrame> Drain(InputDevice& dev, uint64_t* timeouts = nullptr) {
   std::vector<JointFrame> frames;
   for (int guard = 0; guard < 1000000; ++guard) {
@@ -39,7 +46,7 @@ TEST(VirtualPuppet, ReplayGivesBackTheScriptedAnglesThroughTheTextFormat) {
   ASSERT_TRUE(reparsed.has_value()) << reparsed.error().ToString();
   FakeClock clock;
   auto dev = HidReplayDevice::Create(std::move(*reparsed), "replay:wave.hid", clock,
-                                     ReplayOptions{1.0, true});
+                                     Pacing(1.0, true));
   ASSERT_TRUE(dev.has_value()) << dev.error().ToString();
   const auto frames = Drain(**dev);
   ASSERT_EQ(frames.size(), 201u) << "4 s at 50 Hz, both ends included";
@@ -61,7 +68,7 @@ TEST(VirtualPuppet, ReplayGivesBackTheScriptedAnglesThroughTheTextFormat) {
 
 TEST(VirtualPuppet, CaptureButtonPressesAreEdgesAtTheScriptedTimes) {
   FakeClock clock;
-  auto dev = OpenDevice("sim:virtual-puppet", clock, ReplayOptions{1.0, true});
+  auto dev = OpenDevice("sim:virtual-puppet", clock, Pacing(1.0, true));
   ASSERT_TRUE(dev.has_value()) << dev.error().ToString();
   std::vector<double> presses;
   for (const JointFrame& f : Drain(**dev)) {
@@ -76,7 +83,7 @@ TEST(VirtualPuppet, CaptureButtonPressesAreEdgesAtTheScriptedTimes) {
 
 TEST(VirtualPuppet, PacedReplayFollowsTheInjectedClock) {
   FakeClock clock(100.0);
-  auto dev = OpenDevice("sim:virtual-puppet", clock, ReplayOptions{2.0, false});
+  auto dev = OpenDevice("sim:virtual-puppet", clock, Pacing(2.0, false));
   ASSERT_TRUE(dev.has_value());
   uint64_t timeouts = 0;
   const auto frames = Drain(**dev, &timeouts);
@@ -89,7 +96,7 @@ TEST(VirtualPuppet, PacedReplayFollowsTheInjectedClock) {
 
 TEST(VirtualPuppet, SlowPacingTimesOutInsteadOfBlocking) {
   FakeClock clock;
-  auto dev = OpenDevice("sim:virtual-puppet", clock, ReplayOptions{0.01, false});
+  auto dev = OpenDevice("sim:virtual-puppet", clock, Pacing(0.01, false));
   ASSERT_TRUE(dev.has_value());
   // Frame 0 is released at once; frame 1 is due 2 s later at speed 0.01.
   auto first = (*dev)->Next(std::chrono::milliseconds(50));
