@@ -258,7 +258,7 @@ TEST(CliErrors, BadInputGetsOneClearLineAndANonZeroExit) {
         "--element", "x", "--jsonl"}, 2, "not an integer"},
       {{"capture", "-o", "/tmp/x.anvil", "--fps", "-3"}, 2, "--fps must be > 0"},
       {{"capture"}, 2, "needs -o"},
-      {{"skeleton", "robot.dae"}, 1, "not supported yet"},
+      {{"skeleton", "robot.dae"}, 1, "robot.dae: no such file"},
       {{"ik"}, 1, "not implemented yet"},
   };
   for (const Case& c : cases) {
