@@ -1,11 +1,22 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets with Clang (ASan + UBSan) and runs each for
-# SECONDS (default 20), seeded from examples/ and, when present, the real
-# files in ../shared/data (copied into a temporary corpus, never into the
-# repository). CI runs a short smoke run: scripts/fuzz.sh 10
+# Builds the libFuzzer targets with Clang (ASan + UBSan) and runs each,
+# seeded from examples/ and, when present, the real files in ../shared/data
+# (copied into a temporary corpus, never into the repository).
+#
+#   scripts/fuzz.sh [SECONDS]   explore: random seed, SECONDS per target (20)
+#   scripts/fuzz.sh --smoke     CI: seed 1 and a fixed number of runs, so a
+#                               run that passes here passes on every machine
+#                               (new findings come from exploring, then
+#                               become unit tests)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-seconds=${1:-20}
+if [[ ${1:-} == --smoke ]]; then
+  seconds=120
+  mode=(-seed=1 -runs=20000)
+else
+  seconds=${1:-20}
+  mode=()
+fi
 if [[ $(id -u) -eq 0 ]]; then scripts/install-deps.sh --fuzz; fi
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DPB_BUILD_TESTS=OFF -DPB_BUILD_FUZZERS=ON -DPB_WITH_HIDAPI=OFF >/dev/null
@@ -34,8 +45,8 @@ seed anvil_spec_fuzz examples/*.xml "$shared"/anvil/*/*.xml
 for t in "${targets[@]}"; do
   echo "fuzz: $t for ${seconds}s"
   mkdir -p build-fuzz/artifacts
-  build-fuzz/tests/fuzz/"$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=4096 \
+  build-fuzz/tests/fuzz/"$t" "${mode[@]}" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
     -artifact_prefix=build-fuzz/artifacts/"$t"- \
     -print_final_stats=0 "$corpus/$t" 2>&1 | tail -n 2
 done
-echo "fuzz: ${#targets[@]} targets ran ${seconds}s each without a crash"
+echo "fuzz: ${#targets[@]} targets ran without a crash"

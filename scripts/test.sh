@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite: builds posebridge twice, a normal build and one with
 # AddressSanitizer + UndefinedBehaviorSanitizer, and runs every test in both,
-# with a 10-second libFuzzer smoke run of each parser in between.
+# with a fixed-seed libFuzzer smoke run of each parser in between.
 # Installs the test programs (xmllint, Blender) first when run as root;
 # tests whose program or ../shared/data is missing skip with a message.
 set -euo pipefail
@@ -16,7 +16,7 @@ cmake --build build -j"$jobs"
 ctest --test-dir build --output-on-failure -j"$jobs"
 
 # A short libFuzzer smoke run of every parser and decoder.
-scripts/fuzz.sh 10
+scripts/fuzz.sh --smoke
 
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DPB_SANITIZE=ON >/dev/null
 cmake --build build-asan -j"$jobs"

@@ -23,6 +23,15 @@ enum : uint8_t {
   kLocalStringIndex = 0x7,
 };
 
+// Limits taken from the Linux kernel's hid-core, so that anything the kernel
+// accepts parses here, and a hostile descriptor cannot make us allocate
+// gigabytes (a Report Count of 2^32 once did, under the fuzzer).
+constexpr uint32_t kMaxUsages = 12288;             // HID_MAX_USAGES
+constexpr uint32_t kMaxReportCount = kMaxUsages;   // hid_parser_global()
+constexpr uint32_t kMaxReportBits = (16384 - 1) * 8;  // HID_MAX_BUFFER_SIZE
+constexpr size_t kMaxGlobalStack = 4;              // HID_GLOBAL_STACK_SIZE
+constexpr size_t kMaxCollectionDepth = 256;
+
 struct Globals {
   uint16_t usage_page = 0;
   int32_t logical_min = 0;
@@ -159,12 +168,17 @@ Result<ReportDescriptor> ParseReportDescriptor(std::span<const uint8_t> bytes) {
           f.unit_exponent = g.unit_exponent;
           f.string_index = l.string_index;
           f.collection = open_collections.empty() ? -1 : open_collections.back();
+          uint32_t& bits = report_bits(rt, g.report_id);
+          if (static_cast<uint64_t>(bits) + uint64_t{f.bit_size} * f.count > kMaxReportBits) {
+            return Fail(ParseFail(item_offset,
+                                  "report " + std::to_string(g.report_id) + " grows past " +
+                                      std::to_string(kMaxReportBits / 8) + " bytes"));
+          }
           std::vector<uint32_t> usages = l.usages;
           if (f.is_variable() && !usages.empty()) {
             usages.resize(f.count == 0 ? usages.size() : f.count, usages.back());
           }
           f.usages = std::move(usages);
-          uint32_t& bits = report_bits(rt, g.report_id);
           f.bit_offset = bits;
           bits += f.bit_size * f.count;
           out.fields.push_back(std::move(f));
@@ -173,6 +187,10 @@ Result<ReportDescriptor> ParseReportDescriptor(std::span<const uint8_t> bytes) {
           c.type = static_cast<uint8_t>(data);
           c.usage = l.usages.empty() ? 0 : l.usages.front();
           c.parent = open_collections.empty() ? -1 : open_collections.back();
+          if (open_collections.size() >= kMaxCollectionDepth) {
+            return Fail(ParseFail(item_offset, "collections nest deeper than " +
+                                                   std::to_string(kMaxCollectionDepth)));
+          }
           out.collections.push_back(c);
           open_collections.push_back(static_cast<int>(out.collections.size()) - 1);
         } else if (tag == kMainEndCollection) {
@@ -211,8 +229,21 @@ Result<ReportDescriptor> ParseReportDescriptor(std::span<const uint8_t> bytes) {
             g.report_id = static_cast<uint8_t>(data);
             out.uses_report_ids = true;
             break;
-          case kGlobalReportCount: g.report_count = data; break;
-          case kGlobalPush: stack.push_back(g); break;
+          case kGlobalReportCount:
+            if (data > kMaxReportCount) {
+              return Fail(ParseFail(item_offset, "Report Count " + std::to_string(data) +
+                                                     " is over " +
+                                                     std::to_string(kMaxReportCount)));
+            }
+            g.report_count = data;
+            break;
+          case kGlobalPush:
+            if (stack.size() >= kMaxGlobalStack) {
+              return Fail(ParseFail(item_offset, "Push nests deeper than " +
+                                                     std::to_string(kMaxGlobalStack)));
+            }
+            stack.push_back(g);
+            break;
           case kGlobalPop:
             if (stack.empty()) return Fail(ParseFail(item_offset, "Pop without Push"));
             g = stack.back();
@@ -225,15 +256,25 @@ Result<ReportDescriptor> ParseReportDescriptor(std::span<const uint8_t> bytes) {
         break;
       case kTypeLocal:
         switch (tag) {
-          case kLocalUsage: l.usages.push_back(ExtendUsage(data, size, g.usage_page)); break;
+          case kLocalUsage:
+            if (l.usages.size() >= kMaxUsages) {
+              return Fail(ParseFail(item_offset, "more than " + std::to_string(kMaxUsages) +
+                                                     " usages before one main item"));
+            }
+            l.usages.push_back(ExtendUsage(data, size, g.usage_page));
+            break;
           case kLocalUsageMin: l.usage_min = ExtendUsage(data, size, g.usage_page); break;
           case kLocalUsageMax: {
             if (!l.usage_min) {
               return Fail(ParseFail(item_offset, "Usage Maximum without Usage Minimum"));
             }
             const uint32_t hi = ExtendUsage(data, size, g.usage_page);
-            if (hi < *l.usage_min || hi - *l.usage_min > 0xFFFF) {
-              return Fail(ParseFail(item_offset, "bad usage range"));
+            if (hi < *l.usage_min) {
+              return Fail(ParseFail(item_offset, "Usage Maximum is below Usage Minimum"));
+            }
+            if (l.usages.size() + (hi - *l.usage_min) >= kMaxUsages) {
+              return Fail(ParseFail(item_offset, "more than " + std::to_string(kMaxUsages) +
+                                                     " usages before one main item"));
             }
             for (uint32_t u = *l.usage_min; u <= hi; ++u) l.usages.push_back(u);
             l.usage_min.reset();
