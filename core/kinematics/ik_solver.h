@@ -19,6 +19,31 @@
 //               the swivel angle as a parameter (Tolani, Goswami and Badler
 //               2000); arm chains only
 //
+// The iterative solvers ("ccd", "fabrik", "dls"; ik_ccd.h, ik_fabrik.h,
+// ik_dls.h) share these rules:
+//   - An iteration is one sweep or pass over the targeted joints;
+//     IkResult::iterations counts them over all attempts and never exceeds
+//     IkOptions::max_iterations. A solve stops early once every effector is
+//     within tolerance_m of its target (or, for a target beyond the chain's
+//     reach, within tolerance_m of the nearest the bone lengths allow) and,
+//     with an orientation, within tolerance_m / 0.1 m rad of it.
+//   - An attempt that stalls restarts from random in-limit rotations of the
+//     joints that move the unfinished effectors; the random sequence is
+//     fixed, so the same input always gives the same result. The result is
+//     the nearest pose seen (among poses within tolerance_m, the best
+//     turned); converged and reached are about positions only.
+//   - The start pose's targeted joints are first clamped to their limits.
+//   - respect_limits = false treats every targeted joint as free (3 DOF,
+//     hinges included) and never clamps.
+//   - An unreached target's note reads "<chain>: target not reached, the
+//     closest pose found leaves the effector X m away", adding by how much
+//     the target is beyond the chain's reach when it is; an orientation
+//     missed by more than 1 mrad is noted too.
+//   - An all-zero IkTarget::orientation means none; a non-unit one, a
+//     weight <= 0, two targets on one chain, no targets, negative options,
+//     or a start pose whose rotations are not unit quaternions fail with
+//     kInvalidArgument.
+//
 // Thread safety: solvers are stateless after construction; Solve() may be
 // called from several threads on distinct outputs.
 #pragma once
@@ -78,7 +103,8 @@ class IkSolver {
 // "ccd", "fabrik", "dls", "analytic"; kNotFound for anything else.
 Result<std::unique_ptr<IkSolver>> MakeIkSolver(std::string_view name);
 
-// The model-space end effector of `chain` in `pose` (FK + offset).
+// The model-space end effector of `chain` in `pose` (FK + offset), metres.
+// `pose` must fit the skeleton (asserted). Allocates nothing.
 Vec3 EffectorPosition(const Skeleton& skeleton, const Chain& chain, const Pose& pose);
 
 }  // namespace pb
