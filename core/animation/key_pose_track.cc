@@ -4,6 +4,8 @@
 #include <cmath>
 #include <string>
 
+#include "core/animation/interpolation.h"
+
 namespace pb {
 
 Result<size_t> KeyPoseTrack::Insert(const Skeleton& skeleton, KeyPose key) {
@@ -53,20 +55,23 @@ bool KeyPoseTrack::Remove(size_t index) {
   return true;
 }
 
+void SlerpPoses(const Pose& a, const Pose& b, double t, Pose* out) {
+  const size_t n = a.local_rotations.size();
+  if (out->local_rotations.size() != n) out->local_rotations.resize(n);
+  for (size_t j = 0; j < n; ++j) {
+    out->local_rotations[j] = SlerpShortest(a.local_rotations[j], b.local_rotations[j], t);
+  }
+  out->root_translation_m =
+      a.root_translation_m + t * (b.root_translation_m - a.root_translation_m);
+}
+
 Pose SlerpPoses(const Pose& a, const Pose& b, double t) {
   Pose out;
-  out.local_rotations.resize(a.local_rotations.size());
-  for (size_t j = 0; j < a.local_rotations.size(); ++j) {
-    out.local_rotations[j] =
-        SlerpShortest(a.local_rotations[j], b.local_rotations[j], t);
-  }
-  out.root_translation_m =
-      a.root_translation_m + t * (b.root_translation_m - a.root_translation_m);
+  SlerpPoses(a, b, t, &out);
   return out;
 }
 
-Result<Pose> KeyPoseTrack::Sample(const Skeleton& skeleton, double time_s,
-                                  Interpolation interpolation) const {
+Result<void> KeyPoseTrack::CheckFits(const Skeleton& skeleton) const {
   if (keys_.empty()) {
     return Fail(ErrorCode::kInvalidArgument, "the key-pose track has no key");
   }
@@ -75,21 +80,28 @@ Result<Pose> KeyPoseTrack::Sample(const Skeleton& skeleton, double time_s,
     return Fail(ErrorCode::kInvalidArgument,
                 "the key-pose track does not fit the skeleton");
   }
+  return {};
+}
+
+Result<void> KeyPoseTrack::Sample(const Skeleton& skeleton, double time_s,
+                                  Interpolation interpolation, Pose* out) const {
+  if (auto fits = CheckFits(skeleton); !fits) return fits;
   if (!std::isfinite(time_s)) {
     return Fail(ErrorCode::kInvalidArgument, "sample time is not finite");
   }
-  if (time_s <= keys_.front().time_s) return keys_.front().pose;
-  if (time_s >= keys_.back().time_s) return keys_.back().pose;
-  auto hi = std::upper_bound(
-      keys_.begin(), keys_.end(), time_s,
-      [](double t, const KeyPose& k) { return t < k.time_s; });
-  auto lo = hi - 1;
-  const double u = (time_s - lo->time_s) / (hi->time_s - lo->time_s);
-  switch (interpolation) {
-    case Interpolation::kSlerp:
-      return SlerpPoses(lo->pose, hi->pose, u);
-  }
-  return Fail(ErrorCode::kUnsupported, "unknown interpolation");
+  InterpolateKeys(keys_, time_s, interpolation, out);
+  return {};
+}
+
+Result<Pose> KeyPoseTrack::Sample(const Skeleton& skeleton, double time_s,
+                                  Interpolation interpolation) const {
+  Pose pose;
+  if (auto r = Sample(skeleton, time_s, interpolation, &pose); !r) return Fail(r.error());
+  return pose;
+}
+
+Result<Pose> KeyPoseTrack::Sample(const Skeleton& skeleton, double time_s) const {
+  return Sample(skeleton, time_s, interpolation_);
 }
 
 }  // namespace pb
