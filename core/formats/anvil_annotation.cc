@@ -262,6 +262,70 @@ std::vector<AnvilTrackInfo> AnvilAnnotation::Tracks() const {
   return tracks;
 }
 
+Result<std::vector<AnvilElementDetail>> AnvilAnnotation::ElementDetails(
+    std::string_view track) const {
+  const pugi::xml_node t = impl_->FindTrack(track);
+  if (!t) {
+    return Fail(impl_->Plain(ErrorCode::kNotFound,
+                             "no track \"" + std::string(track) + "\""));
+  }
+  auto optional_index = [](pugi::xml_node node,
+                           const char* name) -> std::optional<int64_t> {
+    int64_t v = 0;
+    const pugi::xml_attribute a = node.attribute(name);
+    if (a && ParseInt64(a.value(), &v)) return v;
+    return std::nullopt;
+  };
+  std::vector<AnvilElementDetail> details;
+  ForEachElement(t, [&](pugi::xml_node el) {
+    AnvilElementDetail d;
+    d.info = AnvilElementInfo{IndexOf(el), OptionalTime(el, "start"),
+                              OptionalTime(el, "end"), OptionalTime(el, "time")};
+    d.start_index = optional_index(el, "start");
+    d.end_index = optional_index(el, "end");
+    d.ref_index = optional_index(el, "ref");
+    if (Is(el.parent(), "el-group")) {
+      d.group_ref = optional_index(el.parent(), "ref");
+    }
+    for (pugi::xml_node a : el.children("attribute")) {
+      AnvilAttributeValue value;
+      value.name = a.attribute("name").value();
+      for (pugi::xml_node c = a.first_child(); c; c = c.next_sibling()) {
+        if (c.type() == pugi::node_pcdata || c.type() == pugi::node_cdata) {
+          value.text += c.value();
+        } else if (Is(c, "value-link")) {
+          int64_t index = 0;
+          if (ParseInt64(c.attribute("ref-index").value(), &index)) {
+            value.links.push_back(
+                AnvilValueLink{c.attribute("ref-track").value(), index});
+          }
+        } else if (c.type() == pugi::node_element) {
+          value.has_other_elements = true;
+        }
+      }
+      value.text = std::string(anvil_internal::TrimXmlSpace(value.text));
+      d.attributes.push_back(std::move(value));
+    }
+    details.push_back(std::move(d));
+  });
+  return details;
+}
+
+std::string AnvilAnnotation::TrackRef(std::string_view track) const {
+  const pugi::xml_node t = impl_->FindTrack(track);
+  return Is(t, "track") ? t.attribute("ref").value() : "";
+}
+
+std::string AnvilAnnotation::master_video_src() const {
+  const pugi::xml_node head = impl_->doc.document_element().child("head");
+  for (pugi::xml_node v : head.children("video")) {
+    if (std::string_view(v.attribute("master").value()) == "true") {
+      return v.attribute("src").value();
+    }
+  }
+  return head.child("video").attribute("src").value();
+}
+
 Result<void> AnvilAnnotation::AddElement(std::string_view track, int64_t index,
                                          double start_s, double end_s) {
   Impl& m = *impl_;

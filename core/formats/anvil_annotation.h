@@ -55,6 +55,44 @@ struct AnvilElementInfo {
   std::optional<double> start_s, end_s, time_s;
 };
 
+// A <value-link ref-track="T" ref-index="I"/> inside an attribute: one
+// linked element of a MultiLink or ReciprocalLink value.
+struct AnvilValueLink {
+  std::string track;  // group-qualified track or set name, as written
+  int64_t index = 0;  // the linked element's index in that track or set
+};
+
+// One <attribute name=...> of an element, as written in the file.
+struct AnvilAttributeValue {
+  std::string name;
+  // The attribute's own text (its text and CDATA children, not those of
+  // nested elements), trimmed: "stroke", "true", "person 1". Empty when the
+  // attribute holds only elements.
+  std::string text;
+  // Its <value-link>s, in document order. A link whose ref-index is not an
+  // integer is left out.
+  std::vector<AnvilValueLink> links;
+  // Whether it holds elements other than <value-link>: the <pose>s of a
+  // TimestampedPose attribute, or content posebridge does not model.
+  bool has_other_elements = false;
+};
+
+// An element with its attribute values and what it refers to (for exporters
+// that need the whole annotation; see ElementDetails()).
+struct AnvilElementDetail {
+  AnvilElementInfo info;  // index and times, as Tracks() reports them
+  // The start, end and ref attributes read as integer element indices
+  // (nullopt when absent or not an integer). In a span track start and end
+  // are the indices of the first and last spanned element of the referenced
+  // track (so info.start_s/end_s hold those indices, not times); in a
+  // singleton track ref is the index of the referenced element.
+  std::optional<int64_t> start_index, end_index, ref_index;
+  // Subdivision tracks: the ref of the enclosing <el-group>, the index of the
+  // subdivided element of the referenced track. nullopt outside a group.
+  std::optional<int64_t> group_ref;
+  std::vector<AnvilAttributeValue> attributes;  // in document order
+};
+
 struct AnvilTrackInfo {
   std::string name;  // group-qualified, as in the file ("hands.left")
   std::string
@@ -86,6 +124,18 @@ class AnvilAnnotation {
   std::string specification_src() const;
   // The <track>s and <set>s of <body>, in document order.
   std::vector<AnvilTrackInfo> Tracks() const;
+  // The elements of `track` (a track or a set) in the order Tracks() lists
+  // them, with their attribute values and references. Fails with kNotFound
+  // when there is no such track.
+  Result<std::vector<AnvilElementDetail>> ElementDetails(
+      std::string_view track) const;
+  // The ref attribute of <track name=track> (the referenced track of a
+  // subdivision, span or singleton track, as ANVIL writes it); "" when absent
+  // or when there is no such track.
+  std::string TrackRef(std::string_view track) const;
+  // The src of <head><video master="true">, else of the first <video>; ""
+  // when the head names no video.
+  std::string master_video_src() const;
 
   // Adds <el index start end> to `track` (creating the track, type
   // "primary", at the end of <body> if missing), before the first element
