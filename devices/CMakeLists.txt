@@ -3,6 +3,8 @@
 add_library(pb_devices
   device_uri.cc
   puppet_mapper.cc
+  one_euro_filter.cc
+  filtered_device.cc
 )
 target_link_libraries(pb_devices PUBLIC pb_protocols)
 if(PB_WITH_HIDAPI)

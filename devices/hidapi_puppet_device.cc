@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "core/io/file.h"
+#include "protocols/mapping/hid_frame_decoder.h"
 
 namespace pb {
 namespace {
@@ -43,7 +44,7 @@ Result<std::vector<uint8_t>> ReadDescriptorFromSysfs(const std::string& hidraw_p
 
 class HidapiPuppetDevice final : public InputDevice {
  public:
-  HidapiPuppetDevice(HidDevicePtr dev, std::vector<uint8_t> descriptor, PuppetDecoder decoder,
+  HidapiPuppetDevice(HidDevicePtr dev, std::vector<uint8_t> descriptor, HidFrameDecoder decoder,
                      Clock& clock, DeviceInfo info)
       : dev_(std::move(dev)),
         descriptor_(std::move(descriptor)),
@@ -132,7 +133,7 @@ class HidapiPuppetDevice final : public InputDevice {
   std::vector<uint8_t> descriptor_;
   std::vector<std::vector<uint8_t>> directory_pages_;
   ReportTap tap_;
-  PuppetDecoder decoder_;
+  HidFrameDecoder decoder_;
   Clock& clock_;
   DeviceInfo info_;
   std::optional<double> start_s_;
@@ -174,7 +175,8 @@ Result<std::vector<HidDeviceListing>> ListHidDevices() {
 
 Result<std::unique_ptr<InputDevice>> OpenHidapiPuppet(const DeviceUri& uri,
                                                       const std::string& text,
-                                                      Clock& clock) {
+                                                      Clock& clock,
+                                                      const DeviceMapping* mapping) {
   if (auto ok = InitHidapi(); !ok) return Fail(ok.error());
   std::string path = uri.path;
   DeviceInfo info;
@@ -203,11 +205,20 @@ Result<std::unique_ptr<InputDevice>> OpenHidapiPuppet(const DeviceUri& uri,
   }
   auto desc = ReadDescriptorFromSysfs(path);
   if (!desc) return Fail(ErrorCode::kIo, text + ": " + desc.error().ToString());
-  auto decoder = PuppetDecoder::Create(*desc);
-  if (!decoder) return Fail(ErrorCode::kUnsupported, text + ": " + decoder.error().message);
+  if (mapping && uri.scheme == DeviceUri::Scheme::kHid &&
+      !mapping->MatchesDevice(info.vendor_id, info.product_id, info.name)) {
+    return Fail(ErrorCode::kInvalidArgument,
+                text + ": the mapping " + mapping->file + " is for " + mapping->DescribeDevice());
+  }
+  auto decoder = HidFrameDecoder::Create(*desc, mapping);
+  if (!decoder) {
+    if (mapping) return Fail(decoder.error());  // file:line:column of the mapping
+    return Fail(ErrorCode::kUnsupported, text + ": " + decoder.error().message);
+  }
+  const bool mapped = decoder->is_mapped();
   auto device = std::make_unique<HidapiPuppetDevice>(
       std::move(dev), std::move(*desc), std::move(*decoder), clock, std::move(info));
-  device->RequestDirectory();
+  if (!mapped) device->RequestDirectory();
   return std::unique_ptr<InputDevice>(std::move(device));
 }
 

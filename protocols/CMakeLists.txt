@@ -4,6 +4,9 @@ add_library(pb_protocols
   hid/hid_recording.cc
   puppet/puppet_profile.cc
   puppet/puppet_decoder.cc
+  mapping/mapping_file.cc
+  mapping/mapped_hid_decoder.cc
+  mapping/hid_frame_decoder.cc
 )
 target_link_libraries(pb_protocols PUBLIC pb_core)
 pb_target_defaults(pb_protocols)

@@ -5,16 +5,26 @@
 namespace pb {
 
 Result<std::unique_ptr<HidReplayDevice>> HidReplayDevice::Create(
-    HidRecording recording, std::string uri, Clock& clock, ReplayOptions options) {
+    HidRecording recording, std::string uri, Clock& clock, ReplayOptions options,
+    const DeviceMapping* mapping) {
   if (!(options.speed > 0.0)) {
     return Fail(ErrorCode::kInvalidArgument, "replay speed must be > 0");
   }
   std::string reasons;
+  std::vector<Error> bind_errors;
   for (HidRecordedDevice& dev : recording.devices) {
-    auto decoder = PuppetDecoder::Create(dev.report_descriptor);
+    const std::string which =
+        "\n  device " + std::to_string(dev.device_number) + " (" + dev.name + "): ";
+    if (mapping && !mapping->MatchesDevice(dev.vendor_id, dev.product_id, dev.name)) {
+      char ids[16];
+      std::snprintf(ids, sizeof ids, "%04x:%04x", dev.vendor_id, dev.product_id);
+      reasons += which + ids + " is not the mapping's " + mapping->DescribeDevice();
+      continue;
+    }
+    auto decoder = HidFrameDecoder::Create(dev.report_descriptor, mapping);
     if (!decoder) {
-      reasons += "\n  device " + std::to_string(dev.device_number) + " (" + dev.name +
-                 "): " + decoder.error().message;
+      reasons += which + (mapping ? decoder.error().ToString() : decoder.error().message);
+      bind_errors.push_back(decoder.error());
       continue;
     }
     InjectedFaults injected;
@@ -30,10 +40,17 @@ Result<std::unique_ptr<HidReplayDevice>> HidReplayDevice::Create(
     device->injected_ = injected;
     return device;
   }
-  return Fail(ErrorCode::kUnsupported, "the recording holds no posebridge puppet:" + reasons);
+  if (!mapping) {
+    return Fail(ErrorCode::kUnsupported, "the recording holds no posebridge puppet:" + reasons +
+                                             "\n  (a joystick-class board needs a mapping "
+                                             "file: docs/devices/mapping-file.md)");
+  }
+  if (bind_errors.size() == 1) return Fail(bind_errors.front());
+  return Fail(ErrorCode::kNotFound,
+              "no device of the recording fits the mapping " + mapping->file + ":" + reasons);
 }
 
-HidReplayDevice::HidReplayDevice(HidRecordedDevice device, PuppetDecoder decoder,
+HidReplayDevice::HidReplayDevice(HidRecordedDevice device, HidFrameDecoder decoder,
                                  Clock& clock, ReplayOptions options)
     : device_(std::move(device)),
       decoder_(std::move(decoder)),

@@ -7,6 +7,10 @@
 // batch capture). With a FakeClock, paced playback is deterministic and
 // instant.
 //
+// A recording of a board that is not a posebridge puppet (a joystick-class
+// DIY encoder board) plays through a mapping file (protocols/mapping/
+// mapping_file.h) instead of the puppet profile.
+//
 // Corrupt reports are counted (stats().decoder) and skipped; they never
 // become frames. Thread safety: one thread.
 #pragma once
@@ -18,6 +22,8 @@
 #include "core/time.h"
 #include "devices/input_device.h"
 #include "protocols/hid/hid_recording.h"
+#include "protocols/mapping/hid_frame_decoder.h"
+#include "protocols/mapping/mapping_file.h"
 #include "simulators/fault_injection.h"
 
 namespace pb {
@@ -35,11 +41,15 @@ struct ReplayOptions {
 
 class HidReplayDevice final : public InputDevice {
  public:
-  // Plays the first device of `recording` that is a posebridge puppet.
-  // Fails (kUnsupported) when none is, with the decoder's reason.
+  // Without `mapping`: plays the first device of `recording` that is a
+  // posebridge puppet, and fails (kUnsupported) when none is, with the
+  // decoder's reason. With `mapping` (only read during the call): plays the
+  // first device that matches the mapping's [device] keys and binds to it;
+  // when exactly one device matches, its binding error (with the mapping
+  // file's line and column) is returned as is.
   static Result<std::unique_ptr<HidReplayDevice>> Create(
       HidRecording recording, std::string uri, Clock& clock,
-      ReplayOptions options = {});
+      ReplayOptions options = {}, const DeviceMapping* mapping = nullptr);
 
   const DeviceInfo& info() const override { return info_; }
   Result<std::optional<DeviceEvent>> Next(std::chrono::microseconds timeout) override;
@@ -54,11 +64,11 @@ class HidReplayDevice final : public InputDevice {
   const InjectedFaults& injected() const { return injected_; }
 
  private:
-  HidReplayDevice(HidRecordedDevice device, PuppetDecoder decoder, Clock& clock,
+  HidReplayDevice(HidRecordedDevice device, HidFrameDecoder decoder, Clock& clock,
                   ReplayOptions options);
 
   HidRecordedDevice device_;
-  PuppetDecoder decoder_;
+  HidFrameDecoder decoder_;
   Clock& clock_;
   ReplayOptions options_;
   DeviceInfo info_;

@@ -10,11 +10,31 @@
 #include <string>
 
 #include "core/time.h"
+#include "devices/filtered_device.h"
 #include "devices/input_device.h"
+#include "protocols/mapping/mapping_file.h"
 #include "simulators/hid_replay_device.h"
 
 namespace pb {
 
+struct OpenOptions {
+  ReplayOptions replay;                    // pacing of replay: and sim:
+  // Decode HID reports through this mapping file instead of the puppet
+  // profile (DIY encoder boards). Borrowed for the call only.
+  const DeviceMapping* mapping = nullptr;
+  // The per-DOF One Euro filter stage (devices/filtered_device.h). kAuto:
+  // on for hid:/hidraw: devices and for mapped devices, off otherwise.
+  FilterOptions filter;
+};
+
+// Opens `uri`. The returned device is wrapped in a FilteredDevice when the
+// filter is on. Fails with kInvalidArgument on invalid filter parameters,
+// and with kInvalidArgument for a mapping on sim: (the virtual puppet
+// speaks the profile).
+Result<std::unique_ptr<InputDevice>> OpenDevice(const std::string& uri, Clock& clock,
+                                                const OpenOptions& options);
+
+// OpenDevice with only replay pacing: no mapping, the filter at its default.
 Result<std::unique_ptr<InputDevice>> OpenDevice(const std::string& uri, Clock& clock,
                                                 ReplayOptions replay = {});
 
