@@ -23,8 +23,10 @@ commands:
   replay     play a recorded puppet session; --jsonl prints one pose a line
   record     write a device's reports to a hid-recorder file
   sample     interpolate an annotation's key poses; --jsonl prints poses
-  export     export an annotation's key poses as a COLLADA animation
+  complexity score how much an annotation's key poses move (K = T + R)
+  export     export key poses as COLLADA or BVH, or an annotation as ELAN EAF
   skeleton   show a skeleton's joints and chains
+  ik         place a chain's end effector on a target (inverse kinematics)
   devices    list puppets and simulators
 
 Run 'posebridge COMMAND --help' for a command's options.
@@ -183,7 +185,9 @@ int Run(const std::vector<std::string>& argv, std::ostream& out, std::ostream& e
   if (cmd == "capture") return CmdCapture(rest, out, err);
   if (cmd == "sample") return CmdSample(rest, out, err);
   if (cmd == "export") return CmdExport(rest, out, err);
-  if (cmd == "ik" || cmd == "render" || cmd == "complexity" || cmd == "calibrate") {
+  if (cmd == "complexity") return CmdComplexity(rest, out, err);
+  if (cmd == "ik") return CmdIk(rest, out, err);
+  if (cmd == "render" || cmd == "calibrate") {
     err << "posebridge: '" << cmd << "' is not implemented yet in this version\n";
     return kExitFailure;
   }

@@ -22,5 +22,7 @@ int CmdRecord(const std::vector<std::string>& argv, std::ostream& out, std::ostr
 int CmdCapture(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
 int CmdSample(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
 int CmdExport(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
+int CmdComplexity(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
+int CmdIk(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
 
 }  // namespace pb::cli

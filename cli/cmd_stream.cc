@@ -11,9 +11,11 @@
 #include "core/formats/anvil_spec.h"
 #include "core/formats/collada_writer.h"
 #include "devices/device_uri.h"
+#include "devices/filtered_device.h"
 #include "devices/puppet_mapper.h"
 #include "devices/steady_clock.h"
 #include "protocols/hid/hid_recording.h"
+#include "protocols/mapping/mapping_file.h"
 #include "simulators/open_device.h"
 
 namespace pb::cli {
@@ -48,7 +50,9 @@ constexpr const char* kRecordHelp = R"(usage: posebridge record --device URI -o 
 Writes every raw report of a device, with its report descriptor, to a
 hid-recorder file that hid-tools' hid-replay also reads. Recording a replay
 or the simulator copies its reports as fast as possible; recording hardware
-runs until --duration seconds have passed or Ctrl-C.
+runs until --duration seconds have passed or Ctrl-C. A board that is not a
+posebridge puppet needs --mapping FILE to be opened; its reports are
+recorded raw, unmapped and unfiltered.
 )";
 
 constexpr const char* kCaptureHelp = R"(usage: posebridge capture [--device URI | --replay FILE] -o OUT.anvil
@@ -72,6 +76,11 @@ virtual puppet session (sim:virtual-puppet) is used. Replays and the
 simulator run as fast as possible unless --speed is given.
 
 A device that goes away ends the capture: what was captured is saved.
+
+--mapping FILE reads a joystick-class DIY board through a mapping file;
+--no-filter, --filter and --filter-min-cutoff/--filter-beta/--filter-d-cutoff
+control the One Euro filter as for 'posebridge replay' (on by default for
+hardware and mapped boards).
 )";
 
 struct StreamOptions {
@@ -106,6 +115,43 @@ Result<StreamOptions> PickStream(const Args& args, const std::string& uri, bool 
     s.replay.faults = *plan;
   }
   return s;
+}
+
+// --no-filter | --filter, --filter-min-cutoff HZ, --filter-beta B,
+// --filter-d-cutoff HZ (any of the three implies --filter).
+Result<FilterOptions> PickFilter(const Args& args) {
+  FilterOptions f;
+  bool tuned = false;
+  for (auto [name, field] : {std::pair{"--filter-min-cutoff", &f.params.min_cutoff_hz},
+                             std::pair{"--filter-beta", &f.params.beta},
+                             std::pair{"--filter-d-cutoff", &f.params.d_cutoff_hz}}) {
+    auto v = args.GetDouble(name);
+    if (!v) return Fail(v.error());
+    if (v->has_value()) {
+      *field = **v;
+      tuned = true;
+    }
+  }
+  if (args.Has("--no-filter") && (args.Has("--filter") || tuned)) {
+    return Fail(ErrorCode::kInvalidArgument, "--no-filter excludes --filter and --filter-*");
+  }
+  if (auto ok = ValidateOneEuroParams(f.params); !ok) return Fail(ok.error());
+  if (args.Has("--no-filter")) f.mode = FilterMode::kOff;
+  if (args.Has("--filter") || tuned) f.mode = FilterMode::kOn;
+  return f;
+}
+
+// --mapping FILE, with its joints checked against `skeleton` (when given).
+Result<std::optional<DeviceMapping>> LoadMappingOption(const Args& args,
+                                                       const pb::Skeleton* skeleton) {
+  auto path = args.Get("--mapping");
+  if (!path) return std::optional<DeviceMapping>();
+  auto m = LoadMappingFile(*path);
+  if (!m) return Fail(m.error());
+  if (skeleton) {
+    if (auto ok = CheckMappingJoints(*m, *skeleton); !ok) return Fail(ok.error());
+  }
+  return std::optional<DeviceMapping>(std::move(*m));
 }
 
 int Report(std::ostream& err, const char* cmd, const Error& e, int code = kExitFailure) {
@@ -163,7 +209,10 @@ std::string FaultSummary(const DeviceStats& s) {
 }  // namespace
 
 int CmdReplay(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
-  OptionSpec spec{{"--skeleton", "--speed", "--faults"}, {"--fast", "--jsonl", "--help"}, 1};
+  OptionSpec spec{{"--skeleton", "--speed", "--faults", "--mapping", "--filter-min-cutoff",
+                   "--filter-beta", "--filter-d-cutoff"},
+                  {"--fast", "--jsonl", "--help", "--filter", "--no-filter"},
+                  1};
   auto args = Args::Parse("replay", argv, spec);
   if (!args) return Report(err, "replay", args.error(), kExitUsage);
   if (args->Has("--help")) {
@@ -176,11 +225,17 @@ int CmdReplay(const std::vector<std::string>& argv, std::ostream& out, std::ostr
   }
   auto stream = PickStream(*args, args->positional()[0], false);
   if (!stream) return Report(err, "replay", stream.error(), kExitUsage);
+  auto filter = PickFilter(*args);
+  if (!filter) return Report(err, "replay", filter.error(), kExitUsage);
   auto skel = LoadSkeleton(args->GetOr("--skeleton", "default"));
   if (!skel) return Report(err, "replay", skel.error());
+  auto mapping = LoadMappingOption(*args, &*skel);
+  if (!mapping) return Report(err, "replay", mapping.error());
   SteadyClock clock;
   InstallStopHandler();
-  auto dev = OpenDevice(stream->uri, clock, stream->replay);
+  auto dev = OpenDevice(stream->uri, clock,
+                        OpenOptions{stream->replay, mapping->has_value() ? &**mapping : nullptr,
+                                    *filter});
   if (!dev) return Report(err, "replay", dev.error());
   const bool jsonl = args->Has("--jsonl");
   std::vector<Transform> models(static_cast<size_t>(skel->num_joints()));
@@ -197,13 +252,15 @@ int CmdReplay(const std::vector<std::string>& argv, std::ostream& out, std::ostr
   if (!jsonl) {
     out << (*dev)->info().name << " (" << stream->uri << "): " << poses << " poses over "
         << last_t << " s, " << presses << " capture presses, "
-        << FaultSummary((*dev)->stats()) << '\n';
+        << FaultSummary((*dev)->stats())
+        << (dynamic_cast<const FilteredDevice*>(dev->get()) ? ", One Euro filter on" : "")
+        << '\n';
   }
   return kExitOk;
 }
 
 int CmdRecord(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
-  OptionSpec spec{{"--device", "-o", "--duration"}, {"--help"}, 0};
+  OptionSpec spec{{"--device", "-o", "--duration", "--mapping"}, {"--help"}, 0};
   auto args = Args::Parse("record", argv, spec);
   if (!args) return Report(err, "record", args.error(), kExitUsage);
   if (args->Has("--help")) {
@@ -221,9 +278,14 @@ int CmdRecord(const std::vector<std::string>& argv, std::ostream& out, std::ostr
   if (stream->is_hardware && !duration->has_value()) {
     err << "posebridge record: recording until Ctrl-C\n";
   }
+  auto mapping = LoadMappingOption(*args, nullptr);
+  if (!mapping) return Report(err, "record", mapping.error());
   SteadyClock clock;
   InstallStopHandler();
-  auto dev = OpenDevice(stream->uri, clock, stream->replay);
+  // Reports are recorded raw: no filter.
+  auto dev = OpenDevice(stream->uri, clock,
+                        OpenOptions{stream->replay, mapping->has_value() ? &**mapping : nullptr,
+                                    FilterOptions{FilterMode::kOff, {}}});
   if (!dev) return Report(err, "record", dev.error());
   HidRecordedDevice rec_dev;
   const DeviceInfo& info = (*dev)->info();
@@ -268,8 +330,9 @@ int CmdRecord(const std::vector<std::string>& argv, std::ostream& out, std::ostr
 int CmdCapture(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   OptionSpec spec{{"--device", "--replay", "-o", "--annotation", "--video", "--track", "--element", "--at",
                    "--video-offset", "--fps", "--collada", "--skeleton", "--speed", "--duration",
-                   "--faults"},
-                  {"--on-button", "--fast", "--json", "--help"},
+                   "--faults", "--mapping", "--filter-min-cutoff", "--filter-beta",
+                   "--filter-d-cutoff"},
+                  {"--on-button", "--fast", "--json", "--help", "--filter", "--no-filter"},
                   0};
   auto args = Args::Parse("capture", argv, spec);
   if (!args) return Report(err, "capture", args.error(), kExitUsage);
@@ -326,9 +389,15 @@ int CmdCapture(const std::vector<std::string>& argv, std::ostream& out, std::ost
     doc = AnvilAnnotation::Create(p.stem().string() + ".spec.xml", args->GetOr("--video", ""));
   }
 
+  auto filter = PickFilter(*args);
+  if (!filter) return usage(filter.error().message);
+  auto mapping = LoadMappingOption(*args, &*skel);
+  if (!mapping) return Report(err, "capture", mapping.error());
   SteadyClock clock;
   InstallStopHandler();
-  auto dev = OpenDevice(stream->uri, clock, stream->replay);
+  auto dev = OpenDevice(stream->uri, clock,
+                        OpenOptions{stream->replay, mapping->has_value() ? &**mapping : nullptr,
+                                    *filter});
   if (!dev) return Report(err, "capture", dev.error());
 
   KeyPoseTrack keys;

@@ -1,3 +1,6 @@
 pb_add_test(cli_test SOURCES cli_test.cc LIBS pb_cli)
 add_dependencies(cli_test posebridge)
+pb_add_test(cli_mapping_test SOURCES cli_mapping_test.cc LIBS pb_cli)
+pb_add_test(cli_complexity_test SOURCES cli_complexity_test.cc LIBS pb_cli)
+pb_add_test(cli_ik_test SOURCES cli_ik_test.cc LIBS pb_cli)
 pb_add_test(cli_blender_test SOURCES cli_blender_test.cc LIBS pb_cli LABELS blender)

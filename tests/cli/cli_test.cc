@@ -19,22 +19,15 @@
 #include "simulators/virtual_puppet.h"
 #include "tests/helpers/gtest_math.h"
 #include "tests/helpers/test_data.h"
+#include "tests/helpers/run_cli.h"
 
 namespace pb {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-struct RunResult {
-  int code;
-  std::string out, err;
-};
-
-RunResult RunCli(std::vector<std::string> argv) {
-  std::ostringstream out, err;
-  const int code = cli::Run(argv, out, err);
-  return {code, out.str(), err.str()};
-}
+using testing::RunCli;
+using testing::RunResult;
 
 std::vector<nlohmann::json> JsonLines(const std::string& text) {
   std::vector<nlohmann::json> lines;
@@ -208,17 +201,30 @@ TEST(CliSample, InterpolatesTheExampleAnnotationPerVideoFrame) {
   }
 }
 
-TEST(CliExport, WritesColladaAndRefusesFormatsThatAreNotThereYet) {
+TEST(CliExport, WritesColladaBvhAndEaf) {
   const std::string dir = testing::TempDir("cli-export");
   const std::string anvil = testing::SourcePath("examples/gestures.anvil");
   RunResult r = RunCli({"export", anvil, "--track", "gesture", "--element", "1", "--collada",
                      dir + "/g.dae"});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(ReadFile(dir + "/g.dae")->rfind("<?xml", 0), 0u);
-  r = RunCli({"export", anvil, "--track", "gesture", "--element", "1", "--eaf", dir + "/g.eaf"});
+  // BVH of the element; EAF of the whole annotation, with the spec the
+  // annotation names (tests/core/formats/{bvh,eaf}_writer_test.cc check the
+  // contents).
+  r = RunCli({"export", anvil, "--track", "gesture", "--element", "1", "--bvh", dir + "/g.bvh",
+              "--eaf", dir + "/g.eaf"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(ReadFile(dir + "/g.bvh")->rfind("HIERARCHY\nROOT pelvis_root\n", 0), 0u);
+  EXPECT_NE(ReadFile(dir + "/g.eaf")->find("<ANNOTATION_DOCUMENT"), std::string::npos);
+  EXPECT_NE(r.out.find("ELAN EAF 3.0: 2 tiers"), std::string::npos) << r.out;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  // --bvh needs the element; --eaf does not.
+  r = RunCli({"export", anvil, "--bvh", dir + "/x.bvh"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_FALSE(std::filesystem::exists(dir + "/x.bvh"));
+  r = RunCli({"export", anvil, "--eaf", dir + "/all.eaf", "--spec", dir + "/missing.xml"});
   EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.err.find("not supported yet"), std::string::npos);
-  EXPECT_FALSE(std::filesystem::exists(dir + "/g.eaf"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/all.eaf"));
 }
 
 TEST(CliSkeleton, PrintsTheDefaultHumanoidAsJson) {
@@ -259,7 +265,8 @@ TEST(CliErrors, BadInputGetsOneClearLineAndANonZeroExit) {
       {{"capture", "-o", "/tmp/x.anvil", "--fps", "-3"}, 2, "--fps must be > 0"},
       {{"capture"}, 2, "needs -o"},
       {{"skeleton", "robot.dae"}, 1, "robot.dae: no such file"},
-      {{"ik"}, 1, "not implemented yet"},
+      {{"render"}, 1, "not implemented yet"},
+      {{"ik"}, 2, "needs --chain C and --target X,Y,Z"},
   };
   for (const Case& c : cases) {
     const RunResult r = RunCli(c.argv);
