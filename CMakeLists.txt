@@ -41,6 +41,14 @@ if(PB_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# Benchmarks (bench/, needs Google Benchmark and Orocos KDL): off by default
+# and never part of ctest; bench/run.sh turns them on (docs/benchmarks.md).
+option(PB_BUILD_BENCH "Build the benchmarks in bench/ (Google Benchmark, Orocos KDL)" OFF)
+if(PB_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
 if(PB_BUILD_FUZZERS)
   add_subdirectory(tests/fuzz)
 endif()

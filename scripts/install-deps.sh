@@ -5,6 +5,8 @@
 #                                    run (xmllint, Blender 3.4) and the fuzz
 #                                    smoke run needs (clang, xxd)
 #   scripts/install-deps.sh --fuzz   just the fuzzing tools
+#   scripts/install-deps.sh --bench  also what bench/ links (Google Benchmark,
+#                                    Orocos KDL; docs/benchmarks.md)
 # Needs root (our machines run as root; elsewhere use sudo). Packages that
 # are already installed are not fetched again.
 set -euo pipefail
@@ -18,6 +20,7 @@ packages=(
 case "${1:-}" in
   --test) packages+=(libxml2-utils blender libassimp-dev clang xxd) ;;
   --fuzz) packages+=(clang xxd) ;;
+  --bench) packages+=(libbenchmark-dev liborocos-kdl-dev) ;;
 esac
 
 missing=()
