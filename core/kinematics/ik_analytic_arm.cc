@@ -32,6 +32,7 @@ constexpr int kFineGridA = 12, kFineGridB = 8;
 constexpr double kFineGridMargin = 0.35;  // rad, 20 degrees
 
 double WrapPi(double a) {  // to (-pi, pi]
+  if (a > -kPi && a <= kPi) return a;  // the common case, without remainder()
   a = std::remainder(a, kTwoPi);
   return a <= -kPi ? a + kTwoPi : a;
 }
@@ -90,14 +91,15 @@ double LimitMargin(const JointLimit& l, const Quat& delta) {
       const double twist_margin = std::min(ta - l.twist_min_rad, l.twist_max_rad - ta);
       const double ra = sa >= 0.0 ? l.swing_a_pos_rad : l.swing_a_neg_rad;
       const double rb = sb >= 0.0 ? l.swing_b_pos_rad : l.swing_b_neg_rad;
-      const double r = std::hypot(sa, sb);
+      const double r = std::sqrt(sa * sa + sb * sb);  // (not hypot: this is hot)
       double swing_margin;
       if (r == 0.0) {
         swing_margin = std::min(ra, rb);
       } else if ((ra <= 0.0 && sa != 0.0) || (rb <= 0.0 && sb != 0.0)) {
         swing_margin = -r;
       } else {
-        const double e = std::hypot(ra > 0.0 ? sa / ra : 0.0, rb > 0.0 ? sb / rb : 0.0);
+        const double ea = ra > 0.0 ? sa / ra : 0.0, eb = rb > 0.0 ? sb / rb : 0.0;
+        const double e = std::sqrt(ea * ea + eb * eb);
         swing_margin = r / e - r;
       }
       return std::min(twist_margin, swing_margin);
@@ -236,7 +238,7 @@ Link MakeLink(const Arm& arm, const Vec3& u, bool limits) {
   k.base2 = arm.t_e.squaredNorm() + u.squaredNorm();
   k.c0 = arm.a.dot(u_par);
   const double ac = arm.a.dot(u_perp), as = arm.a.dot(arm.h.cross(u_perp));
-  k.amp = std::hypot(ac, as);
+  k.amp = std::sqrt(ac * ac + as * as);
   k.phase = std::atan2(as, ac);
   if (limits) {
     k.lo = arm.le->min_rad;
@@ -329,10 +331,36 @@ Family MakeFamily(const Arm& arm, const Link& k, const Vec3& n, double theta) {
 // monotonic psi -> swivel map find it.
 double PsiForSwivel(const Arm& arm, const Family& f, bool point_is_wrist, double phi) {
   if (point_is_wrist) return WrapPi(phi);
-  auto g = [&](double psi) { return WrapPi(SwivelOf(arm, f.Shoulder(psi), f.re) - phi); };
-  double p0 = 0.0, g0 = g(p0);
-  double p1 = -g0, g1 = g(p1);
-  for (int i = 0; i < 12 && std::abs(g1) > 1e-13; ++i) {
+  // SwivelOf(arm, f.Shoulder(psi), f.re) with the psi-independent parts
+  // hoisted: the wrist and the hinge axis of the psi = 0 member, turned
+  // about n by Rodrigues' formula (this loop is most of a typical solve).
+  const Vec3 w0 = f.base * (arm.t_e + f.re * arm.t_w);
+  const Vec3 h0 = f.base * arm.h_s;
+  const Vec3 nw = f.n.cross(w0), nh = f.n.cross(h0);
+  const Vec3 pw = f.n.dot(w0) * f.n, ph = f.n.dot(h0) * f.n;
+  auto g = [&](double psi) {
+    const double c = std::cos(psi), s = std::sin(psi);
+    const Vec3 w = pw + c * (w0 - pw) + s * nw;
+    const Vec3 hb = ph + c * (h0 - ph) + s * nh;
+    const double len = w.norm();
+    const Vec3 axis = len < 1e-12 ? Vec3(-arm.down) : Vec3(w / len);
+    // SwivelAbout without its normalizations: the angle from z0 to m about
+    // the axis needs neither unit length nor the parts along the axis, so
+    // z0 is the carried `down` before projection and m is hb x axis.
+    const double c0 = arm.fwd.dot(axis);
+    const Vec3 m = hb.cross(axis);
+    if (c0 <= -1.0 + 1e-12 || m.squaredNorm() < 1e-24) {  // SwivelAbout's special cases
+      return WrapPi(SwivelAbout(arm, AxisAngle(f.n, psi) * f.base, axis) - phi);
+    }
+    const Vec3 k = arm.fwd.cross(axis);
+    const Vec3 z0 = arm.down * c0 + k.cross(arm.down) + k * (k.dot(arm.down) / (1.0 + c0));
+    return WrapPi(std::atan2(z0.cross(m).dot(axis), z0.dot(m)) - phi);
+  };
+  // psi and the swivel differ only by how far the wrist axis is from n, so
+  // psi = phi is a close first guess.
+  double p0 = WrapPi(phi), g0 = g(p0);
+  double p1 = p0 - g0, g1 = g(p1);
+  for (int i = 0; i < 12 && std::abs(g1) > 1e-11; ++i) {
     const double den = g1 - g0;
     double p2 = std::abs(den) > 1e-300 ? p1 - g1 * (p1 - p0) / den : p1 - g1;
     if (!std::isfinite(p2)) p2 = p1 - g1;
@@ -511,7 +539,10 @@ struct ArmAnswer {
 class ArmProblem {
  public:
   ArmProblem(const Skeleton& sk, const ArmChain& ids, const Pose& start, bool limits)
-      : arm_(MakeArm(sk, ids)), body_(BodyOf(sk, arm_, start)), limits_(limits) {
+      : ArmProblem(sk, MakeArm(sk, ids), start, limits) {}
+  ArmProblem(const Skeleton& sk, const Arm& arm, const Pose& start, bool limits)
+      : arm_(arm), body_(BodyOf(sk, arm_, start)), limits_(limits) {
+    const ArmChain& ids = arm_.ids;
     const auto& r = start.local_rotations;
     rs_cur_ = r[static_cast<size_t>(ids.shoulder)];
     re_cur_ = r[static_cast<size_t>(ids.elbow)];
@@ -748,7 +779,9 @@ class ArmProblem {
       best.rs = f.Shoulder(pick.psi);
       best.re = f.re;
       best.rw = qh != nullptr ? Quat((best.rs * best.re).conjugate() * *qh) : rw_cur_;
-      best.swivel = qh != nullptr ? pick.psi : SwivelOf(arm_, best.rs, best.re);
+      best.swivel = qh != nullptr ? pick.psi
+                    : pick.moved  ? SwivelOf(arm_, best.rs, best.re)
+                                  : WrapPi(phi_req);  // reached to 1e-11 rad by PsiForSwivel
       best.swivel_moved = pick.moved;
       if (pick.moved) {
         const bool s = shoulder(psi_req) < kMarginTol;
@@ -769,14 +802,16 @@ class ArmProblem {
 
 // Solves one target on its arm, writing the chain's joints into `pose`.
 // Returns the effector error, m.
-double SolveTarget(const Skeleton& sk, const ArmChain& ids, const IkTarget& target,
+double SolveTarget(const Skeleton& sk, const Arm& geometry, const IkTarget& target,
                    const std::optional<Quat>& orientation, bool limits, bool name_chain,
                    Pose* pose, std::string* note, int* evaluations) {
-  const ArmProblem prob(sk, ids, *pose, limits);
+  const ArmProblem prob(sk, geometry, *pose, limits);
+  const ArmChain& ids = geometry.ids;
   const double phi_req =
       target.swivel_rad ? WrapPi(*target.swivel_rad) : prob.CurrentSwivel();
   const Vec3 p = prob.ToBody(target.position_m);
-  Quat rw_start = prob.ClampWrist(prob.CurrentWrist());
+  const Quat rw_clamped = prob.ClampWrist(prob.CurrentWrist());
+  Quat rw_start = rw_clamped;
   ArmAnswer ans;
   bool done = false;
   std::string local_note;
@@ -804,13 +839,17 @@ double SolveTarget(const Skeleton& sk, const ArmChain& ids, const IkTarget& targ
   // bounds the effector's distance over all wrist rotations; the fine grid
   // runs only when some coarse wrist came within kFineGridMargin of the
   // limits (or none reached that distance).
+  // (Nothing of this runs in the common case, where the kept wrist reached.)
   const double d = p.norm();
-  double bound_lo, bound_hi;
-  prob.ReachBounds(&bound_lo, &bound_hi);
-  Quat far_wrist = prob.ReachingWrist(rw_start);
-  double far_reach = prob.Reach(far_wrist);
-  const bool maybe = d >= bound_lo - 1e-12 && d <= bound_hi + 1e-12;
-  if (!done && maybe) {
+  double bound_lo = 0.0, bound_hi = 0.0, far_reach = 0.0;
+  Quat far_wrist = rw_start;
+  if (!done) {
+    prob.ReachBounds(&bound_lo, &bound_hi);
+    far_wrist = prob.ReachingWrist(rw_start);
+    far_reach = prob.Reach(far_wrist);
+  }
+  const bool maybe = !done && d >= bound_lo - 1e-12 && d <= bound_hi + 1e-12;
+  if (maybe) {
     ans = prob.SolveFixedWrist(p, far_wrist, phi_req, false, false);
     *evaluations += ans.evaluations;
     done = ans.feasible;
@@ -880,17 +919,21 @@ double SolveTarget(const Skeleton& sk, const ArmChain& ids, const IkTarget& targ
   }
   // Write the joints, each within its limit.
   const Arm& arm = prob.arm();
-  auto put = [&](int j, const Quat& rest, const JointLimit& l, Quat q) {
+  // (The elbow needs no check: it is always rest * AxisAngle(hinge, theta)
+  // with theta clamped to the hinge range by ElbowRoots. Nor does a wrist
+  // that is still the clamped start wrist, as in the common case.)
+  auto put = [&](int j, const Quat& rest, const JointLimit& l, Quat q, bool check = true) {
     q.normalize();
-    if (limits && !WithinLimit(l, rest.conjugate() * q)) {
+    if (check && limits && !WithinLimit(l, rest.conjugate() * q)) {
       q = rest * ClampToLimit(l, rest.conjugate() * q);
     }
     pose->local_rotations[static_cast<size_t>(j)] = q;
     return q;
   };
   const Quat rs = put(ids.shoulder, arm.rest_s, *arm.ls, ans.rs);
-  const Quat re = put(ids.elbow, arm.rest_e, *arm.le, ans.re);
-  const Quat rw = put(ids.wrist, arm.rest_w, *arm.lw, ans.rw);
+  const Quat re = put(ids.elbow, arm.rest_e, *arm.le, ans.re, false);
+  const Quat rw = put(ids.wrist, arm.rest_w, *arm.lw, ans.rw,
+                      !(ans.rw.coeffs() == rw_clamped.coeffs()));
   const double error = (prob.Effector(rs, re, rw) - target.position_m).norm();
   if (orientation) {
     const double off = AngleBetween(prob.body().g * rs * re * rw, *orientation);
@@ -901,6 +944,8 @@ double SolveTarget(const Skeleton& sk, const ArmChain& ids, const IkTarget& targ
   }
   return error;
 }
+
+Result<ArmChain> CheckArmChain(const Skeleton& skeleton, std::string_view chain, Arm* geometry);
 
 class AnalyticArmSolver final : public IkSolver {
  public:
@@ -925,11 +970,15 @@ class AnalyticArmSolver final : public IkSolver {
     if (!start.root_translation_m.allFinite()) {
       return Fail(ErrorCode::kInvalidArgument, "start pose root translation is not finite");
     }
-    std::vector<ArmChain> arms;
-    std::vector<std::optional<Quat>> orientations;
+    struct Prepared {
+      Arm geometry;
+      std::optional<Quat> orientation;
+    };
+    std::vector<Prepared> arms;
     arms.reserve(targets.size());
     for (const IkTarget& t : targets) {
-      auto arm = FindArmChain(skeleton, t.chain);
+      Arm geometry;
+      auto arm = CheckArmChain(skeleton, t.chain, &geometry);
       if (!arm) return Fail(arm.error());
       if (!t.position_m.allFinite()) {
         return Fail(ErrorCode::kInvalidArgument, "target for '" + t.chain + "' is not finite");
@@ -945,7 +994,8 @@ class AnalyticArmSolver final : public IkSolver {
         }
         q = t.orientation->normalized();
       }
-      for (const ArmChain& other : arms) {
+      for (const Prepared& prepared : arms) {
+        const ArmChain& other = prepared.geometry.ids;
         for (int a : {arm->shoulder, arm->elbow, arm->wrist}) {
           if (a == other.shoulder || a == other.elbow || a == other.wrist) {
             return Fail(ErrorCode::kInvalidArgument,
@@ -954,13 +1004,12 @@ class AnalyticArmSolver final : public IkSolver {
           }
         }
       }
-      arms.push_back(*arm);
-      orientations.push_back(q);
+      arms.push_back({geometry, q});
     }
     IkResult result;
     result.pose = start;
     for (size_t i = 0; i < targets.size(); ++i) {
-      const double e = SolveTarget(skeleton, arms[i], targets[i], orientations[i],
+      const double e = SolveTarget(skeleton, arms[i].geometry, targets[i], arms[i].orientation,
                                    options.respect_limits, targets.size() > 1, &result.pose,
                                    &result.note,
                                    &result.iterations);
@@ -978,7 +1027,10 @@ std::unique_ptr<IkSolver> MakeAnalyticArmSolver() {
   return std::make_unique<AnalyticArmSolver>();
 }
 
-Result<ArmChain> FindArmChain(const Skeleton& skeleton, std::string_view chain) {
+namespace {
+
+// FindArmChain, also giving the arm's geometry (which the check builds).
+Result<ArmChain> CheckArmChain(const Skeleton& skeleton, std::string_view chain, Arm* geometry) {
   const Chain* c = skeleton.FindChain(chain);
   if (c == nullptr) {
     return Fail(ErrorCode::kNotFound, "no chain '" + std::string(chain) + "' in the skeleton");
@@ -1000,11 +1052,18 @@ Result<ArmChain> FindArmChain(const Skeleton& skeleton, std::string_view chain) 
       lim[static_cast<size_t>(arm.wrist)].type == JointType::kHinge) {
     return unsupported("shoulder and wrist must be ball or free joints");
   }
-  const Arm geometry = MakeArm(skeleton, arm);
-  if (MakeLink(geometry, geometry.t_w, false).amp < 1e-9) {
+  *geometry = MakeArm(skeleton, arm);
+  if (MakeLink(*geometry, geometry->t_w, false).amp < 1e-9) {
     return unsupported("the elbow does not change the shoulder-wrist distance");
   }
   return arm;
+}
+
+}  // namespace
+
+Result<ArmChain> FindArmChain(const Skeleton& skeleton, std::string_view chain) {
+  Arm geometry;
+  return CheckArmChain(skeleton, chain, &geometry);
 }
 
 Result<double> GetSwivel(const Skeleton& skeleton, const Pose& pose, std::string_view chain) {

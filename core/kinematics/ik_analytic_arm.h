@@ -30,7 +30,7 @@
 // nearest the start's first, each solved in closed form; at the edge of the
 // reach, a compass search over the wrist swing finds the farthest (or the
 // most folded) reach, which has no closed form. The common case is one
-// closed-form solution (about 2.5 us); the fallbacks take up to about a
+// closed-form solution (about 1.3 us); the fallbacks take up to about a
 // millisecond for targets the limits make unreachable.
 //
 // Swivel angle (radians, in (-pi, pi]): the rotation of the elbow about the

@@ -261,7 +261,7 @@ class FabrikIteration final : public ik_internal::Iteration {
       const Vec3 along = a.dot(u) * u;
       const Vec3 across = a - along;
       const double ca = across.dot(w), cb = u.cross(across).dot(w), cc = along.dot(w);
-      const double radius = std::hypot(ca, cb);
+      const double radius = std::sqrt(ca * ca + cb * cb);
       if (radius > 1e-12) {
         const double phase = std::atan2(cb, ca);
         const double spread = std::acos(std::clamp(-cc / radius, -1.0, 1.0));

@@ -160,13 +160,16 @@ Quat ClampToLimit(const JointLimit& l, const Quat& delta) {
     case JointType::kBall: {
       Quat swing, twist;
       SwingTwist(delta, l.twist_axis, &swing, &twist);
-      const double ta =
-          std::clamp(AngleAbout(twist, l.twist_axis), l.twist_min_rad, l.twist_max_rad);
+      const double t_raw = AngleAbout(twist, l.twist_axis);
+      const double ta = std::clamp(t_raw, l.twist_min_rad, l.twist_max_rad);
       double sa, sb, ra, rb;
       SwingComponents(l, swing, &sa, &sb);
       Semi(l, sa, sb, &ra, &rb);
       double qa, qb;
       NearestOnEllipse(ra, rb, std::abs(sa), std::abs(sb), &qa, &qb);
+      // Already inside: give `delta` back as it is (rebuilding it from its
+      // coordinates would only add rounding).
+      if (ta == t_raw && qa == std::abs(sa) && qb == std::abs(sb)) return delta;
       qa = std::copysign(qa, sa);
       qb = std::copysign(qb, sb);
       const Vec3 b = l.twist_axis.cross(l.swing_axis_a);
@@ -200,7 +203,8 @@ bool WithinLimit(const JointLimit& l, const Quat& delta, double tol) {
       Semi(l, sa, sb, &ra, &rb);
       double qa, qb;
       NearestOnEllipse(ra, rb, std::abs(sa), std::abs(sb), &qa, &qb);
-      return std::hypot(std::abs(sa) - qa, std::abs(sb) - qb) <= tol;
+      const double da = std::abs(sa) - qa, db = std::abs(sb) - qb;
+      return da * da + db * db <= tol * tol;
     }
   }
   return true;
