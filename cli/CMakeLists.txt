@@ -8,6 +8,7 @@ add_library(pb_cli
   cmd_annotation.cc
   cmd_complexity.cc
   cmd_ik.cc
+  cmd_touch.cc
 )
 target_link_libraries(pb_cli PUBLIC pb_simulators nlohmann_json::nlohmann_json)
 # .zae (zipped COLLADA) skeletons: libzip, found with pkg-config. Without it

@@ -25,4 +25,10 @@ int CmdExport(const std::vector<std::string>& argv, std::ostream& out, std::ostr
 int CmdComplexity(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
 int CmdIk(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
 
+class Args;
+// cmd_touch.cc: `replay` of an evemu touch recording (.evemu, .events,
+// .event), which CmdReplay hands over to.
+bool IsTouchRecording(const std::string& path);
+int ReplayTouch(const std::string& path, const Args& args, std::ostream& out, std::ostream& err);
+
 }  // namespace pb::cli

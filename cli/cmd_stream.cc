@@ -22,6 +22,7 @@ namespace pb::cli {
 namespace {
 
 constexpr const char* kReplayHelp = R"(usage: posebridge replay FILE|URI [--skeleton S] [--speed X | --fast] [--jsonl]
+       posebridge replay TOUCH.evemu [--desc DEVICE.desc] [--speed X | --fast] [--jsonl]
 
 Plays a recorded puppet session (a hid-recorder .hid file, or any device
 URI) through the decoder and forward kinematics. With --jsonl, prints one
@@ -43,6 +44,16 @@ recordings and the simulator are unfiltered, so they give back the recorded
 angles exactly. --no-filter turns it off, --filter on; --filter-min-cutoff
 HZ (default 1), --filter-beta B (Hz per rad/s, default 4) and
 --filter-d-cutoff HZ (default 1) set it (and imply --filter).
+
+Touch recordings (evemu files: .evemu, .events, .event; see
+docs/formats/evemu.md) replay as multitouch frames instead. An events-only
+file needs its device description: --desc DEVICE.desc. With --jsonl, one
+JSON object per frame (SYN_REPORT):
+  {"t":s,"frame":n,"contacts":[{"id":i,"slot":s,"x":u,"y":u,"x_mm":mm,
+   "y_mm":mm,"pressure":p}],"began":[ids],"ended":[ids],"btn_touch":b}
+x and y are device units; x_mm, y_mm only when the device gives a
+resolution; pressure and touch size only when it has them. Without
+--jsonl, prints the frame and contact counts.
 )";
 
 constexpr const char* kRecordHelp = R"(usage: posebridge record --device URI -o FILE.hid [--duration S]
@@ -210,7 +221,7 @@ std::string FaultSummary(const DeviceStats& s) {
 
 int CmdReplay(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   OptionSpec spec{{"--skeleton", "--speed", "--faults", "--mapping", "--filter-min-cutoff",
-                   "--filter-beta", "--filter-d-cutoff"},
+                   "--filter-beta", "--filter-d-cutoff", "--desc"},
                   {"--fast", "--jsonl", "--help", "--filter", "--no-filter"},
                   1};
   auto args = Args::Parse("replay", argv, spec);
@@ -221,6 +232,13 @@ int CmdReplay(const std::vector<std::string>& argv, std::ostream& out, std::ostr
   }
   if (args->positional().empty()) {
     err << "posebridge replay: name a recording or device URI (see: posebridge replay --help)\n";
+    return kExitUsage;
+  }
+  if (IsTouchRecording(args->positional()[0])) {
+    return ReplayTouch(args->positional()[0], *args, out, err);
+  }
+  if (args->Has("--desc")) {
+    err << "posebridge replay: --desc is for evemu touch recordings (.evemu, .events)\n";
     return kExitUsage;
   }
   auto stream = PickStream(*args, args->positional()[0], false);

@@ -7,6 +7,9 @@ add_library(pb_protocols
   mapping/mapping_file.cc
   mapping/mapped_hid_decoder.cc
   mapping/hid_frame_decoder.cc
+  evdev/evdev_device.cc
+  evdev/evemu_recording.cc
+  evdev/mt_frame_assembler.cc
 )
 target_link_libraries(pb_protocols PUBLIC pb_core)
 pb_target_defaults(pb_protocols)

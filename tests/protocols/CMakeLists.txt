@@ -3,3 +3,5 @@ pb_add_test(puppet_profile_test SOURCES puppet_profile_test.cc LIBS pb_protocols
 pb_add_test(hid_recording_test SOURCES hid_recording_test.cc LIBS pb_protocols)
 pb_add_test(mapping_file_test SOURCES mapping_file_test.cc LIBS pb_protocols)
 pb_add_test(mapped_hid_decoder_test SOURCES mapped_hid_decoder_test.cc LIBS pb_protocols)
+pb_add_test(evemu_recording_test SOURCES evemu_recording_test.cc LIBS pb_protocols)
+pb_add_test(mt_frame_assembler_test SOURCES mt_frame_assembler_test.cc LIBS pb_protocols)

@@ -1,0 +1,135 @@
+// `posebridge replay` of multitouch recordings (evemu files): touch frames.
+#include <chrono>
+#include <cmath>
+#include <ostream>
+#include <thread>
+
+#include "cli/cli.h"
+#include "cli/common.h"
+#include "protocols/evdev/evemu_recording.h"
+#include "protocols/evdev/mt_frame_assembler.h"
+
+namespace pb::cli {
+namespace {
+
+Json ContactJson(const TouchContact& c, const TouchAxes& axes) {
+  Json j{{"id", c.id}};
+  if (c.slot >= 0) j["slot"] = c.slot;
+  j["x"] = c.x;
+  j["y"] = c.y;
+  if (axes.has_mm()) {
+    j["x_mm"] = std::round(axes.XMm(c.x) * 1000.0) / 1000.0;
+    j["y_mm"] = std::round(axes.YMm(c.y) * 1000.0) / 1000.0;
+  }
+  if (c.pressure) j["pressure"] = *c.pressure;
+  if (c.touch_major) j["touch_major"] = *c.touch_major;
+  if (c.touch_minor) j["touch_minor"] = *c.touch_minor;
+  if (c.orientation) j["orientation"] = *c.orientation;
+  return j;
+}
+
+}  // namespace
+
+bool IsTouchRecording(const std::string& path) {
+  for (const char* ext : {".evemu", ".events", ".event"}) {
+    const std::string e = ext;
+    if (path.size() > e.size() && path.compare(path.size() - e.size(), e.size(), e) == 0) {
+      return true;
+    }
+  }
+  return false;
+}
+
+int ReplayTouch(const std::string& path, const Args& args, std::ostream& out, std::ostream& err) {
+  for (const char* opt : {"--skeleton", "--faults", "--mapping", "--filter", "--no-filter",
+                          "--filter-min-cutoff", "--filter-beta", "--filter-d-cutoff"}) {
+    if (args.Has(opt)) {
+      err << "posebridge replay: " << opt << " is for puppet recordings, not touch recordings ("
+          << path << ")\n";
+      return kExitUsage;
+    }
+  }
+  auto speed = args.GetDouble("--speed");
+  if (!speed) {
+    err << "posebridge replay: " << speed.error().message << '\n';
+    return kExitUsage;
+  }
+  if (speed->has_value() && !(**speed > 0.0)) {
+    err << "posebridge replay: --speed must be > 0\n";
+    return kExitUsage;
+  }
+  if (speed->has_value() && args.Has("--fast")) {
+    err << "posebridge replay: --fast and --speed exclude each other\n";
+    return kExitUsage;
+  }
+  const double pace = speed->value_or(1.0);
+  auto rec = LoadEvemu(path);
+  if (!rec) {
+    err << "posebridge replay: " << rec.error().ToString() << '\n';
+    return kExitFailure;
+  }
+  if (auto desc_path = args.Get("--desc")) {
+    auto desc = LoadEvemu(*desc_path);
+    if (!desc) {
+      err << "posebridge replay: " << desc.error().ToString() << '\n';
+      return kExitFailure;
+    }
+    auto merged = MergeEvemu(std::move(*desc), std::move(*rec));
+    if (!merged) {
+      err << "posebridge replay: " << *desc_path << ": " << merged.error().message << '\n';
+      return kExitFailure;
+    }
+    rec = std::move(merged);
+  } else if (!rec->has_description) {
+    err << "posebridge replay: " << path
+        << ": holds events only; give its description with --desc FILE.desc\n";
+    return kExitFailure;
+  }
+  MtFrameAssembler assembler(rec->device);
+  const bool jsonl = args.Has("--jsonl");
+  const bool paced = !args.Has("--fast");
+  InstallStopHandler();
+  const auto start = std::chrono::steady_clock::now();
+  double last_t = 0.0;
+  for (const EvdevEvent& e : rec->events) {
+    if (StopRequested()) break;
+    auto frame = assembler.Feed(e);
+    if (!frame) continue;
+    last_t = static_cast<double>(frame->time_us) / 1e6;
+    if (paced) {
+      std::this_thread::sleep_until(
+          start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                      std::chrono::duration<double>(last_t / pace)));
+    }
+    if (!jsonl) continue;
+    Json contacts = Json::array();
+    for (const TouchContact& c : frame->contacts) contacts.push_back(ContactJson(c, assembler.axes()));
+    Json j{{"t", last_t}, {"frame", frame->index}, {"contacts", contacts},
+           {"began", frame->began}, {"ended", frame->ended}, {"btn_touch", frame->btn_touch}};
+    if (frame->tool_fingers > 0) j["tool_fingers"] = frame->tool_fingers;
+    if (frame->resynced) j["resynced"] = true;
+    WriteJsonLine(out, j);
+  }
+  out.flush();
+  if (!jsonl) {
+    const MtStats& s = assembler.stats();
+    out << rec->device.name << " (" << path << "): " << s.frames << " frames over " << last_t
+        << " s";
+    if (assembler.is_multitouch()) {
+      out << ", " << s.contacts << " contacts, at most " << s.max_concurrent << " at once, "
+          << (assembler.protocol_b() ? "protocol B with " + std::to_string(assembler.slots()) +
+                                           " slots"
+                                     : std::string("protocol A"))
+          << (assembler.axes().direct ? ", touchscreen" : ", indirect (touchpad or tablet)");
+      if (s.palms > 0) out << ", " << s.palms << " palms ignored";
+      if (s.syn_dropped > 0) out << ", " << s.syn_dropped << " SYN_DROPPED";
+      if (s.bad_slots > 0) out << ", " << s.bad_slots << " events for slots out of range";
+    } else {
+      out << ", not a multitouch device (no ABS_MT_POSITION_X/Y)";
+    }
+    out << '\n';
+  }
+  return kExitOk;
+}
+
+}  // namespace pb::cli

@@ -1,0 +1,27 @@
+#include "protocols/evdev/evdev_device.h"
+
+namespace pb {
+namespace {
+
+bool BitSet(const std::vector<uint8_t>& bits, unsigned bit) {
+  const size_t byte = bit / 8;
+  return byte < bits.size() && (bits[byte] >> (bit % 8) & 1u) != 0;
+}
+
+}  // namespace
+
+bool EvdevDeviceInfo::HasProperty(unsigned property) const {
+  return BitSet(properties, property);
+}
+
+bool EvdevDeviceInfo::HasCode(uint16_t type, uint16_t code) const {
+  auto it = codes.find(type);
+  return it != codes.end() && BitSet(it->second, code);
+}
+
+const EvdevAbsInfo* EvdevDeviceInfo::Abs(uint16_t code) const {
+  auto it = abs.find(code);
+  return it == abs.end() ? nullptr : &it->second;
+}
+
+}  // namespace pb
