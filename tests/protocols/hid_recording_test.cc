@@ -6,11 +6,13 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <map>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "core/io/file.h"
+#include "protocols/hid/report_descriptor.h"
 #include "tests/helpers/test_data.h"
 
 namespace pb {
@@ -78,6 +80,43 @@ TEST(HidRecording, WacomPenPartnerParses) {
   EXPECT_EQ(d.reports.back().time_us, 12'687'850);
   EXPECT_EQ(d.reports.back().bytes, (std::vector<uint8_t>{0x02, 0, 0, 0, 0, 0, 0, 0}));
   EXPECT_TRUE(ValidateHidRecording(*loaded));
+}
+
+// Each recorded report decodes against the recording's own descriptor: its
+// report ID is declared, its length is what the descriptor lays out, and
+// every field extracts within its logical range.
+TEST(HidRecording, WacomReportsDecodeAgainstTheirOwnDescriptor) {
+  PB_REQUIRE_SHARED_DATA(kWacom);
+  auto loaded = LoadHidRecording(testing::SharedDataPath(kWacom));
+  ASSERT_TRUE(loaded) << loaded.error().ToString();
+  const HidRecordedDevice& d = loaded->devices[0];
+  auto desc = ParseReportDescriptor(d.report_descriptor);
+  ASSERT_TRUE(desc) << desc.error().ToString();
+  ASSERT_TRUE(desc->uses_report_ids);
+  std::map<uint8_t, int> decoded;
+  for (const HidRecordedReport& r : d.reports) {
+    const HidReportInfo* info = desc->FindReport(HidReportType::kInput, r.bytes[0]);
+    ASSERT_NE(info, nullptr) << "report ID " << int{r.bytes[0]};
+    ASSERT_EQ(info->wire_size(true), r.bytes.size());
+    const std::span<const uint8_t> payload(r.bytes.data() + 1, r.bytes.size() - 1);
+    int fields = 0;
+    for (const HidField& f : desc->fields) {
+      if (f.type != HidReportType::kInput || f.report_id != r.bytes[0] || f.is_constant()) {
+        continue;
+      }
+      for (uint32_t i = 0; i < f.count; ++i) {
+        const std::optional<int64_t> v = ExtractField(f, payload, i);
+        ASSERT_TRUE(v.has_value());
+        EXPECT_GE(*v, f.logical_min);
+        EXPECT_LE(*v, f.logical_max);
+      }
+      ++fields;
+    }
+    EXPECT_GT(fields, 0);
+    ++decoded[r.bytes[0]];
+  }
+  EXPECT_EQ(decoded[0x02], 757);
+  EXPECT_EQ(decoded[0x63], 117);
 }
 
 TEST(HidRecording, WacomRoundTripsByteForByte) {
