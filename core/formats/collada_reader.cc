@@ -5,7 +5,9 @@
 #include <cstdint>
 #include <cstdio>
 #include <deque>
+#include <map>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <unordered_set>
@@ -138,6 +140,9 @@ class Reader {
     return ax::NodeError(code, std::move(message), file_, utf8_, node);
   }
   void Note(std::string note) { out_.notes.push_back(std::move(note)); }
+  // The 1-based line of a byte offset into utf8_ (as LineColumnAt gives it),
+  // in O(log lines): a document with many joints is not rescanned per joint.
+  int64_t LineAt(ptrdiff_t offset);
 
   Result<void> ReadHeader(pugi::xml_node root);
   void IndexIds(pugi::xml_node root);
@@ -177,7 +182,28 @@ class Reader {
   std::vector<ColladaSkin> skins_;
   // The instanced <visual_scene> (skins without <skeleton> search it).
   pugi::xml_node scene_node_;
+  // Skin joint entries read so far, over all instanced skins.
+  int64_t skin_joints_ = 0;
+  // FindBySid results by (start node, sid): a skin instanced many times
+  // resolves its names once.
+  mutable std::map<std::pair<const void*, std::string>, pugi::xml_node> sid_cache_;
+  // Offsets of the '\n's in utf8_; built on first use by LineAt().
+  std::optional<std::vector<size_t>> newlines_;
+  // Name attribute -> first scene node with it; built on first use.
+  std::optional<std::unordered_map<std::string, int>> scene_by_name_;
 };
+
+int64_t Reader::LineAt(ptrdiff_t offset) {
+  if (!newlines_) {
+    newlines_.emplace();
+    for (size_t i = utf8_.find('\n'); i != std::string::npos; i = utf8_.find('\n', i + 1)) {
+      newlines_->push_back(i);
+    }
+  }
+  const size_t end = std::min(static_cast<size_t>(std::max<ptrdiff_t>(offset, 0)), utf8_.size());
+  const auto before = std::lower_bound(newlines_->begin(), newlines_->end(), end);
+  return 1 + static_cast<int64_t>(before - newlines_->begin());
+}
 
 Result<void> Reader::ReadHeader(pugi::xml_node root) {
   const std::string xmlns = Attr(root, "xmlns");
@@ -488,12 +514,15 @@ int Reader::InstanceOf(pugi::xml_node node) const {
 // (following <instance_node>s), as COLLADA resolves skin joints.
 pugi::xml_node Reader::FindBySid(pugi::xml_node start,
                                  std::string_view sid) const {
+  const auto key = std::make_pair(start.internal_object(), std::string(sid));
+  if (const auto it = sid_cache_.find(key); it != sid_cache_.end()) return it->second;
+  pugi::xml_node& found = sid_cache_[key];
   std::deque<pugi::xml_node> queue{start};
   std::unordered_set<const void*> seen{start.internal_object()};
   while (!queue.empty()) {
     const pugi::xml_node n = queue.front();
     queue.pop_front();
-    if (Is(n, "node") && n.attribute("sid").value() == sid) return n;
+    if (Is(n, "node") && n.attribute("sid").value() == sid) return found = n;
     for (pugi::xml_node c = n.first_child(); c; c = c.next_sibling()) {
       pugi::xml_node next;
       if (Is(c, "node")) {
@@ -507,7 +536,7 @@ pugi::xml_node Reader::FindBySid(pugi::xml_node start,
       if (seen.insert(next.internal_object()).second) queue.push_back(next);
     }
   }
-  return {};
+  return found;
 }
 
 // "id/sid/sid" (a COLLADA 1.5 SIDREF): the element with the id, then each
@@ -614,7 +643,16 @@ Result<void> Reader::ReadSkin(pugi::xml_node instance,
                    joint_source));
   }
   const std::string names_text = Text(array);
-  for (std::string_view t : Tokens(names_text)) s.joint_names.emplace_back(t);
+  const std::vector<std::string_view> names = Tokens(names_text);
+  skin_joints_ += static_cast<int64_t>(names.size());
+  if (skin_joints_ > options_.max_skin_joints) {
+    return Fail(At(ErrorCode::kUnsupported,
+                   "the skins instanced in the visual scene have more than " +
+                       std::to_string(options_.max_skin_joints) +
+                       " joint entries in all",
+                   instance));
+  }
+  for (std::string_view t : names) s.joint_names.emplace_back(t);
 
   if (matrix_source) {
     const pugi::xml_node floats = Child(matrix_source, "float_array");
@@ -662,12 +700,15 @@ Result<void> Reader::ReadSkin(pugi::xml_node instance,
     }
     if (!found && kind != Kind::kSidref) {
       // Old exporters write node names; accept them, with a note.
-      for (const SceneNode& n : scene_) {
-        if (Attr(n.node, "name") == name) {
-          found = n.node;
-          how = "its name attribute";
-          break;
+      if (!scene_by_name_) {
+        scene_by_name_.emplace();
+        for (size_t i = 0; i < scene_.size(); ++i) {
+          scene_by_name_->emplace(Attr(scene_[i].node, "name"), static_cast<int>(i));
         }
+      }
+      if (const auto it = scene_by_name_->find(name); it != scene_by_name_->end()) {
+        found = scene_[static_cast<size_t>(it->second)].node;
+        how = "its name attribute";
       }
     }
     int instance_index = found ? InstanceOf(found) : -1;
@@ -753,6 +794,8 @@ Result<void> Reader::BuildJoints(pugi::xml_node root, pugi::xml_node scene) {
   std::vector<Candidate> all;
   all.reserve(scene_of.size());
   std::unordered_set<std::string> used;
+  // Per base name, the next "_k" suffix to try (all below it are taken).
+  std::unordered_map<std::string, int> next_suffix;
   for (size_t j = 0; j < scene_of.size(); ++j) {
     const SceneNode& sn = scene_[static_cast<size_t>(scene_of[j])];
     Candidate c;
@@ -768,8 +811,7 @@ Result<void> Reader::BuildJoints(pugi::xml_node root, pugi::xml_node scene) {
     }
     ptrdiff_t offset = sn.node.offset_debug();
     if (offset > 0) --offset;
-    int64_t column = 0;
-    if (offset >= 0) LineColumnAt(utf8_, offset, &joint.line, &column);
+    if (offset >= 0) joint.line = LineAt(offset);
     for (int p = sn.parent; p >= 0; p = scene_[static_cast<size_t>(p)].parent) {
       if (joint_of[static_cast<size_t>(p)] >= 0) {
         joint.parent = joint_of[static_cast<size_t>(p)];
@@ -787,9 +829,8 @@ Result<void> Reader::BuildJoints(pugi::xml_node root, pugi::xml_node scene) {
       if (!joint.id.empty() && used.count(joint.id) == 0) {
         name = joint.id;
       } else {
-        for (int k = 2; used.count(name) != 0; ++k) {
-          name = base + "_" + std::to_string(k);
-        }
+        int& k = next_suffix.try_emplace(base, 2).first->second;
+        for (; used.count(name) != 0; ++k) name = base + "_" + std::to_string(k);
       }
       Note("joint \"" + base + "\" (line " + std::to_string(joint.line) +
            ") is named \"" + name + "\": the name was taken");
@@ -824,13 +865,22 @@ Result<void> Reader::BuildJoints(pugi::xml_node root, pugi::xml_node scene) {
     for (size_t j = 0; j < all.size(); ++j) keep[j] = all[j].root == chosen;
   }
   std::vector<int> new_index(all.size(), -1);
+  std::vector<int> scene_of_joint;  // out_.joints index -> scene node
   for (size_t j = 0; j < all.size(); ++j) {
     if (!keep[j]) continue;
     new_index[j] = static_cast<int>(out_.joints.size());
+    scene_of_joint.push_back(all[j].scene);
     ColladaJoint joint = std::move(all[j].joint);
     if (joint.parent >= 0) joint.parent = new_index[static_cast<size_t>(joint.parent)];
     const SceneNode& sn = scene_[static_cast<size_t>(all[j].scene)];
     joint.model_matrix = out_.document_to_model * sn.world_document;
+    if (!joint.model_matrix.allFinite()) {
+      return Fail(At(ErrorCode::kParse,
+                     "joint \"" + joint.name +
+                         "\": its world transform is not finite (the transforms "
+                         "from the root to it overflow)",
+                     sn.node));
+    }
     joint.model_position_m = joint.model_matrix.topRightCorner<3, 1>();
     const Mat3 linear = joint.model_matrix.topLeftCorner<3, 3>();
     const Mat3 rotation = NearestRotation(linear);
@@ -848,8 +898,8 @@ Result<void> Reader::BuildJoints(pugi::xml_node root, pugi::xml_node scene) {
     const std::optional<Mat4>& ibm = inverse_bind_[static_cast<size_t>(all[j].scene)];
     if (ibm) {
       joint.inverse_bind_matrix = *ibm;
-      if (std::abs(ibm->determinant()) < 1e-300 ||
-          !ibm->allFinite()) {
+      if (std::abs(ibm->determinant()) < 1e-300 || !ibm->allFinite() ||
+          !ibm->inverse().allFinite()) {
         return Fail(At(ErrorCode::kParse,
                        "joint \"" + joint.name +
                            "\": its INV_BIND_MATRIX is singular",
@@ -884,6 +934,18 @@ Result<void> Reader::BuildJoints(pugi::xml_node root, pugi::xml_node scene) {
       world[j] = world[p] * out_.joints[p].model_matrix.inverse() *
                  joint.model_matrix;
     }
+    if (!world[j].allFinite()) {
+      return Fail(At(ErrorCode::kParse,
+                     "joint \"" + joint.name +
+                         "\": its bind-pose world transform is not finite (" +
+                         (joint.inverse_bind_matrix
+                              ? "inverse(INV_BIND_MATRIX) overflows"
+                              : "its parent's world matrix in the visual scene is "
+                                "singular, so its place relative to the parent is "
+                                "undefined") +
+                         ")",
+                     scene_[static_cast<size_t>(scene_of_joint[j])].node));
+    }
   }
   std::vector<Mat3> rotation(count);
   std::vector<Transform> rest(count);
@@ -898,6 +960,15 @@ Result<void> Reader::BuildJoints(pugi::xml_node root, pugi::xml_node scene) {
       const Mat3 rp_t = rotation[p].transpose();
       rest[j] = Transform{rp_t * (position - world[p].topRightCorner<3, 1>()),
                           ToQuat(rp_t * rotation[j])};
+    }
+    if (!rest[j].translation_m.allFinite() || !rest[j].rotation.coeffs().allFinite()) {
+      const ColladaJoint& joint = out_.joints[j];
+      const SceneNode& sn = scene_[static_cast<size_t>(scene_of_joint[j])];
+      return Fail(At(ErrorCode::kParse,
+                     "joint \"" + joint.name +
+                         "\": its rest transform is not finite (the "
+                         "transforms overflow)",
+                     sn.node));
     }
   }
 

@@ -54,13 +54,15 @@
 // Errors: pb::Error with the file, 1-based line and column and the element
 // path (e.g. /COLLADA/library_visual_scenes/visual_scene[1]/node[4]/rotate[2]).
 // kParse for malformed XML or COLLADA (wrong value counts, non-finite
-// numbers, broken #id references, instance_node cycles), kUnsupported as
-// above, kNotFound when ColladaReadOptions::root names no root.
+// numbers, transforms whose product overflows, broken #id references,
+// instance_node cycles), kUnsupported as above and past the limits of
+// ColladaReadOptions, kNotFound when ColladaReadOptions::root names no root.
 //
 // Ownership: the functions borrow their arguments and return values.
 // Thread safety: pure functions; call from any thread.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -92,9 +94,12 @@ struct ColladaReadOptions {
   std::string root;
   ColladaRestPose rest_pose = ColladaRestPose::kVisualScene;
   // Limits against hostile input: element nesting (node in node, through
-  // instance_node too) and the number of scene nodes after instancing.
+  // instance_node too), the number of scene nodes after instancing, and
+  // the number of skin joint entries (Name/IDREF/SIDREF_array entries,
+  // summed over every instanced skin). Going over one is kUnsupported.
   int max_depth = 256;
   int max_scene_nodes = 200'000;
+  int64_t max_skin_joints = 200'000;
 };
 
 // One joint, in the order of ColladaSkeleton::joints: depth-first, parents

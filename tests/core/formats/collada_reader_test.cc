@@ -452,6 +452,91 @@ TEST(ColladaReaderTest, HostileNestingAndInstancingStop) {
             ErrorCode::kUnsupported);
 }
 
+// Found with the invariants of tests/fuzz/collada_reader_fuzz.cc: whatever
+// reads must pass BuildSkeleton, and no input may take quadratic time.
+
+TEST(ColladaReaderTest, OverflowingTransformsFailAtTheJoint) {
+  // Finite numbers whose product is not: b's world scale is 1e600.
+  const std::string doc =
+      "<COLLADA xmlns=\"http://www.collada.org/2005/11/COLLADASchema\" version=\"1.4.1\">\n"
+      "<library_visual_scenes><visual_scene id=\"S\">\n"
+      "<node type=\"JOINT\" id=\"a\"><scale>1e300 1e300 1e300</scale>\n"
+      "<node type=\"JOINT\" id=\"b\"><scale>1e300 1e300 1e300</scale></node></node>\n"
+      "</visual_scene></library_visual_scenes></COLLADA>\n";
+  const Error e = ReadError(doc);
+  EXPECT_EQ(e.code, ErrorCode::kParse);
+  EXPECT_NE(e.message.find("joint \"b\": its world transform is not finite"), std::string::npos)
+      << e.message;
+  EXPECT_EQ(e.line, 4);
+  EXPECT_EQ(e.column, 1);
+  EXPECT_EQ(e.element_path, "/COLLADA/library_visual_scenes[1]/visual_scene[1]/node[1]/node[1]");
+}
+
+TEST(ColladaReaderTest, BindPoseBelowASingularParentFails) {
+  // a is scaled to nothing. Its visual-scene pose reads; as a bind pose,
+  // unbound b's place relative to a (inverse of a's world) is undefined.
+  const std::string doc =
+      Doc(Joint("a", "<scale>0 0 0</scale>", Joint("b", "<translate>1 0 0</translate>")));
+  EXPECT_EQ(Read(doc).joints.size(), 2u);
+  ColladaReadOptions bind;
+  bind.rest_pose = ColladaRestPose::kBindPose;
+  const Error e = ReadError(doc, bind);
+  EXPECT_EQ(e.code, ErrorCode::kParse);
+  EXPECT_NE(e.message.find("joint \"b\""), std::string::npos) << e.message;
+  EXPECT_NE(e.message.find("singular"), std::string::npos) << e.message;
+  EXPECT_EQ(e.element_path, "/COLLADA/library_visual_scenes[1]/visual_scene[1]/node[1]/node[1]");
+}
+
+// 2^levels instances of library node l0 (`l0` inside <node id="l0" ...>).
+std::string Doubling(int levels, const std::string& l0) {
+  std::string lib = "<library_nodes>" + l0;
+  for (int i = 1; i <= levels; ++i) {
+    const std::string prev = "#l" + std::to_string(i - 1);
+    lib += "<node id=\"l" + std::to_string(i) + "\"><instance_node url=\"" + prev +
+           "\"/><instance_node url=\"" + prev + "\"/></node>";
+  }
+  return lib + "</library_nodes>";
+}
+
+TEST(ColladaReaderTest, ManyInstancesOfOneJointAreRenamedQuickly) {
+  // 2^15 instances of joint "j": "j", its id "l0", then j_2 ... j_32767
+  // (each renaming used to search from j_2 up: 5e8 lookups).
+  const std::string lib = Doubling(15, "<node id=\"l0\" name=\"j\" type=\"JOINT\"/>");
+  const ColladaSkeleton s = Read(Doc("<node><instance_node url=\"#l15\"/></node>", lib));
+  ASSERT_EQ(s.joints.size(), 32768u);
+  EXPECT_EQ(s.joints[0].name, "j");
+  EXPECT_EQ(s.joints[1].name, "l0");
+  EXPECT_EQ(s.joints[2].name, "j_2");
+  EXPECT_EQ(s.joints.back().name, "j_32767");
+}
+
+TEST(ColladaReaderTest, SkinsInstancedManyTimesResolveQuickly) {
+  // One skin instanced 2^14 times; its joint is found by name attribute
+  // (each instance used to scan every scene node), and every instance
+  // binds it.
+  const std::string controllers =
+      "<library_controllers><controller id=\"c\"><skin source=\"#mesh\">"
+      "<source id=\"names\"><Name_array>Hip</Name_array></source>"
+      "<joints><input semantic=\"JOINT\" source=\"#names\"/></joints>"
+      "</skin></controller></library_controllers>";
+  const std::string lib = Doubling(14, "<node id=\"l0\"><instance_controller url=\"#c\"/></node>");
+  const std::string doc = Doc(
+      "<node id=\"hip\" name=\"Hip\" type=\"JOINT\"/><node><instance_node url=\"#l14\"/></node>",
+      controllers + lib);
+  const ColladaSkeleton s = Read(doc);
+  ASSERT_EQ(s.joints.size(), 1u);
+  ASSERT_EQ(s.skins.size(), 16384u);
+  EXPECT_EQ(s.skins.back().joints, std::vector<int>{0});
+  // More skin joint entries in all than the limit: an error, not an
+  // allocation per entry and instance.
+  ColladaReadOptions small;
+  small.max_skin_joints = 1000;
+  const Error e = ReadError(doc, small);
+  EXPECT_EQ(e.code, ErrorCode::kUnsupported);
+  EXPECT_NE(e.message.find("more than 1000 joint entries"), std::string::npos) << e.message;
+  EXPECT_NE(e.element_path.find("instance_controller"), std::string::npos) << e.element_path;
+}
+
 // Round trip through posebridge's own writer --------------------------------
 
 TEST(ColladaReaderTest, ReadsBackOurOwnExportOfTheDefaultHumanoid) {
