@@ -201,7 +201,7 @@ Result<std::unique_ptr<InputDevice>> OpenHidapiPuppet(const DeviceUri& uri,
   HidDevicePtr dev(hid_open_path(path.c_str()));
   if (!dev) {
     return Fail(ErrorCode::kIo, text + ": cannot open " + path + ": " + HidError(nullptr) +
-                                    " (is udev giving you access? see README)");
+                                    " (is udev giving you access? see docs/devices/udev.md)");
   }
   auto desc = ReadDescriptorFromSysfs(path);
   if (!desc) return Fail(ErrorCode::kIo, text + ": " + desc.error().ToString());
