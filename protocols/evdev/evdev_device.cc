@@ -5,7 +5,7 @@ namespace {
 
 bool BitSet(const std::vector<uint8_t>& bits, unsigned bit) {
   const size_t byte = bit / 8;
-  return byte < bits.size() && (bits[byte] >> (bit % 8) & 1u) != 0;
+  return byte < bits.size() && ((static_cast<unsigned>(bits[byte]) >> (bit % 8)) & 1u) != 0;
 }
 
 }  // namespace

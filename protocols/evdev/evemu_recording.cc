@@ -142,6 +142,10 @@ class Parser {
     if (!ParseInt(f[0].text, 16, &type) || type > 0x1f) {
       return FailAt(f[0].column, "B: '" + std::string(f[0].text) + "' is not an event type");
     }
+    if (f.size() == 1) {  // a type without bytes: nothing to record
+      rec_.has_description = true;
+      return {};
+    }
     return ParseBytes(f, 1, &rec_.device.codes[type], "B");
   }
 
@@ -214,15 +218,15 @@ class Parser {
 
 void AppendBytes(std::string* out, const char* prefix, const std::vector<uint8_t>& bytes,
                  size_t per_line, int type) {
-  char buf[8];
+  char buf[16];
   for (size_t i = 0; i < bytes.size(); i += per_line) {
     *out += prefix;
     if (type >= 0) {
       std::snprintf(buf, sizeof buf, " %02x", type);
       *out += buf;
     }
-    for (size_t j = i; j < i + per_line; ++j) {
-      std::snprintf(buf, sizeof buf, " %02x", j < bytes.size() ? bytes[j] : 0);
+    for (size_t j = i; j < i + per_line && j < bytes.size(); ++j) {
+      std::snprintf(buf, sizeof buf, " %02x", bytes[j]);
       *out += buf;
     }
     *out += '\n';
@@ -257,14 +261,10 @@ std::string SerializeEvemu(const EvemuRecording& rec) {
   std::snprintf(buf, sizeof buf, "I: %04x %04x %04x %04x\n", d.bus, d.vendor, d.product,
                 d.version);
   out += buf;
-  std::vector<uint8_t> props = d.properties;
-  if (props.size() % 8 != 0) props.resize((props.size() / 8 + 1) * 8, 0);
-  AppendBytes(&out, "P:", props, 8, -1);
-  for (const auto& [type, bits] : d.codes) {
-    std::vector<uint8_t> b = bits;
-    if (b.size() % 8 != 0) b.resize((b.size() / 8 + 1) * 8, 0);
-    AppendBytes(&out, "B:", b, 8, type);
-  }
+  // 8 bytes a line, as evemu writes them (the kernel's bitmasks are whole
+  // longs); a shorter mask keeps its length, so it parses back equal.
+  AppendBytes(&out, "P:", d.properties, 8, -1);
+  for (const auto& [type, bits] : d.codes) AppendBytes(&out, "B:", bits, 8, type);
   for (const auto& [code, a] : d.abs) {
     std::snprintf(buf, sizeof buf, "A: %02x %d %d %d %d %d\n", code, a.minimum, a.maximum,
                   a.fuzz, a.flat, a.resolution);
