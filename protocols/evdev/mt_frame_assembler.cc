@@ -129,6 +129,19 @@ std::optional<TouchFrame> MtFrameAssembler::Feed(const EvdevEvent& e) {
   }
 }
 
+TouchContact MtFrameAssembler::ContactFrom(const Values& v, int64_t id, int slot) {
+  TouchContact c;
+  c.id = id;
+  c.slot = slot;
+  c.x = v.x;
+  c.y = v.y;
+  c.pressure = v.pressure;
+  c.touch_major = v.touch_major;
+  c.touch_minor = v.touch_minor;
+  c.orientation = v.orientation;
+  return c;
+}
+
 std::vector<TouchContact> MtFrameAssembler::MatchProtocolA() {
   std::vector<TouchContact> now;
   std::vector<int64_t> tracking;
@@ -137,15 +150,7 @@ std::vector<TouchContact> MtFrameAssembler::MatchProtocolA() {
       ++stats_.palms;
       continue;
     }
-    TouchContact c;
-    c.x = v.x;
-    c.y = v.y;
-    c.pressure = v.pressure;
-    c.touch_major = v.touch_major;
-    c.touch_minor = v.touch_minor;
-    c.orientation = v.orientation;
-    c.id = -1;
-    now.push_back(c);
+    now.push_back(ContactFrom(v, -1, -1));
     tracking.push_back(v.tracking_id);
   }
   // Devices that send ABS_MT_TRACKING_ID with protocol A name their contacts.
@@ -216,16 +221,7 @@ TouchFrame MtFrameAssembler::Commit(int64_t time_us) {
         continue;
       }
       if (slot_ids_[s] < 0) slot_ids_[s] = next_id_++;
-      TouchContact c;
-      c.id = slot_ids_[s];
-      c.slot = static_cast<int>(s);
-      c.x = v.x;
-      c.y = v.y;
-      c.pressure = v.pressure;
-      c.touch_major = v.touch_major;
-      c.touch_minor = v.touch_minor;
-      c.orientation = v.orientation;
-      f.contacts.push_back(c);
+      f.contacts.push_back(ContactFrom(v, slot_ids_[s], static_cast<int>(s)));
     }
   } else if (multitouch_) {
     f.contacts = MatchProtocolA();

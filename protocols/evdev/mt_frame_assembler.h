@@ -108,6 +108,7 @@ class MtFrameAssembler {
   };
 
   void SetValue(Values* v, uint16_t code, int32_t value);
+  static TouchContact ContactFrom(const Values& v, int64_t id, int slot);
   TouchFrame Commit(int64_t time_us);
   std::vector<TouchContact> MatchProtocolA();
 

@@ -16,17 +16,6 @@
 namespace pb {
 namespace {
 
-std::string FindBlender() {
-  const char* path = std::getenv("PATH");
-  std::stringstream dirs(path ? path : "");
-  std::string dir;
-  while (std::getline(dirs, dir, ':')) {
-    const auto candidate = std::filesystem::path(dir) / "blender";
-    if (std::filesystem::exists(candidate)) return candidate.string();
-  }
-  return {};
-}
-
 int Cli(std::vector<std::string> argv, std::string* out) {
   std::ostringstream o, e;
   const int code = cli::Run(argv, o, e);
@@ -36,7 +25,7 @@ int Cli(std::vector<std::string> argv, std::string* out) {
 }
 
 TEST(CliBlender, JointsSitWherePosebridgeSampleSaysWithinATenthOfAMillimetre) {
-  const std::string blender = FindBlender();
+  const std::string blender = testing::FindOnPath("blender");
   if (blender.empty()) GTEST_SKIP() << "blender is not installed (apt-get install blender)";
   const std::string dir = testing::TempDir("cli-blender");
   std::string out;

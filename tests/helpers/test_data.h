@@ -8,7 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
+#include <sstream>
 #include <string>
 
 namespace pb::testing {
@@ -29,6 +31,21 @@ inline std::string TempDir(const std::string& name) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir.string();
+}
+
+// The full path of `program` in a directory of $PATH, or "" when it is not
+// installed (tests of external programs skip with a message then).
+inline std::string FindOnPath(const std::string& program) {
+  const char* path = std::getenv("PATH");
+  if (path == nullptr) return "";
+  std::istringstream dirs(path);
+  std::string dir;
+  while (std::getline(dirs, dir, ':')) {
+    std::error_code ec;
+    const std::string candidate = dir + "/" + program;
+    if (!dir.empty() && std::filesystem::exists(candidate, ec)) return candidate;
+  }
+  return "";
 }
 
 }  // namespace pb::testing

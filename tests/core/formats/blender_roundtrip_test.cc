@@ -33,20 +33,7 @@ namespace {
 
 constexpr double kToleranceM = 1e-4;
 
-std::string FindOnPath(const std::string& program) {
-  const char* path = std::getenv("PATH");
-  if (path == nullptr) return "";
-  std::istringstream dirs(path);
-  std::string dir;
-  while (std::getline(dirs, dir, ':')) {
-    std::error_code ec;
-    const std::string candidate = dir + "/" + program;
-    if (!dir.empty() && std::filesystem::exists(candidate, ec)) {
-      return candidate;
-    }
-  }
-  return "";
-}
+using testing::FindOnPath;
 
 void SetRotation(Pose& pose, const Skeleton& s, const char* joint,
                  const Vec3& axis, double angle_rad) {

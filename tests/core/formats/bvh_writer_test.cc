@@ -608,18 +608,7 @@ sys.stdout.flush()
 os._exit(0)
 )PY";
 
-std::string FindOnPath(const std::string& program) {
-  const char* path = std::getenv("PATH");
-  if (path == nullptr) return "";
-  std::istringstream dirs(path);
-  std::string dir;
-  while (std::getline(dirs, dir, ':')) {
-    std::error_code ec;
-    const std::string candidate = dir + "/" + program;
-    if (!dir.empty() && std::filesystem::exists(candidate, ec)) return candidate;
-  }
-  return "";
-}
+using testing::FindOnPath;
 
 class BvhBlenderTest : public ::testing::Test {
  protected:

@@ -480,20 +480,6 @@ TEST(ColladaWriterTest, SaveWritesTheFileAndKeepsItOnError) {
 
 // --- schema validation --------------------------------------------------
 
-bool OnPath(const std::string& program) {
-  const char* path = std::getenv("PATH");
-  if (path == nullptr) return false;
-  std::istringstream dirs(path);
-  std::string dir;
-  while (std::getline(dirs, dir, ':')) {
-    std::error_code ec;
-    if (!dir.empty() && std::filesystem::exists(dir + "/" + program, ec)) {
-      return true;
-    }
-  }
-  return false;
-}
-
 // Validates `dae` with xmllint against the official 1.4.1 schema, offline
 // through the catalog next to it. Empty when valid, else xmllint's output.
 std::string SchemaErrors(const std::string& dae, const std::string& log) {
@@ -510,7 +496,7 @@ std::string SchemaErrors(const std::string& dae, const std::string& log) {
 class ColladaSchemaTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!OnPath("xmllint")) {
+    if (testing::FindOnPath("xmllint").empty()) {
       GTEST_SKIP() << "xmllint not on PATH (apt install libxml2-utils): "
                       "schema validation skipped";
     }

@@ -41,18 +41,7 @@ using ::testing::HasSubstr;
 // ---------------------------------------------------------------------------
 // Helpers.
 
-std::string FindOnPath(const std::string& program) {
-  const char* path = std::getenv("PATH");
-  if (path == nullptr) return "";
-  std::istringstream dirs(path);
-  std::string dir;
-  while (std::getline(dirs, dir, ':')) {
-    std::error_code ec;
-    const std::string candidate = dir + "/" + program;
-    if (!dir.empty() && std::filesystem::exists(candidate, ec)) return candidate;
-  }
-  return "";
-}
+using testing::FindOnPath;
 
 const std::string kSchema = testing::SharedDataPath("elan/EAFv3.0.xsd");
 
