@@ -22,6 +22,8 @@ find_package(pugixml REQUIRED)
 find_package(tl-expected REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
+# liblo reads OSC messages for the TUIO decoder (protocols/tuio).
+pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
 
 if(PB_WITH_HIDAPI)
   pkg_check_modules(HIDAPI IMPORTED_TARGET hidapi-hidraw)

@@ -11,6 +11,7 @@ add_library(pb_devices
   reconnecting_device.cc
   usb_hotplug.cc
   touch_gestures.cc
+  tuio_listener.cc
 )
 target_link_libraries(pb_devices PUBLIC pb_protocols PRIVATE nlohmann_json::nlohmann_json)
 if(PB_WITH_HIDAPI)

@@ -10,6 +10,8 @@ add_library(pb_protocols
   evdev/evdev_device.cc
   evdev/evemu_recording.cc
   evdev/mt_frame_assembler.cc
+  tuio/osc_packet.cc
+  tuio/tuio_decoder.cc
 )
-target_link_libraries(pb_protocols PUBLIC pb_core)
+target_link_libraries(pb_protocols PUBLIC pb_core PRIVATE PkgConfig::LIBLO)
 pb_target_defaults(pb_protocols)
