@@ -1,10 +1,15 @@
 #include "cli/cli.h"
 
+#include <chrono>
+#include <map>
 #include <ostream>
+#include <set>
+#include <sstream>
 
 #include "cli/common.h"
 #include "core/kinematics/forward_kinematics.h"
 #include "core/skeleton/default_humanoid.h"
+#include "devices/tuio_listener.h"
 #ifdef PB_WITH_HIDAPI
 #include "devices/hidapi_puppet_device.h"
 #endif
@@ -20,7 +25,8 @@ Pose a 3D skeleton for ANVIL annotations with a tangible puppet.
 
 commands:
   capture    record key poses from a puppet (or a replay) into an ANVIL file
-  replay     play a recorded puppet session; --jsonl prints one pose a line
+  replay     play a puppet session, a touch recording or a live TUIO source;
+             --jsonl prints one pose (or touch frame) a line
   record     write a device's reports to a hid-recorder file
   calibrate  find a puppet's sensor offsets, signs and ranges, guided
   sample     interpolate an annotation's key poses; --jsonl prints poses
@@ -28,11 +34,11 @@ commands:
   export     export key poses as COLLADA or BVH, or an annotation as ELAN EAF
   skeleton   show a skeleton's joints and chains
   ik         place a chain's end effector on a target (inverse kinematics)
-  devices    list puppets and simulators
+  devices    list puppets, simulators and (--tuio) TUIO sources
 
 Run 'posebridge COMMAND --help' for a command's options.
 Device URIs: hid:VID:PID[:SERIAL], hidraw:/dev/hidrawN, replay:FILE, sim:virtual-puppet,
-             sim:calibration-puppet
+             sim:calibration-puppet, tuio:[udp://HOST:PORT] (touch, for replay)
 )";
 
 constexpr const char* kSkeletonHelp = R"(usage: posebridge skeleton default|FILE.dae|FILE.zae [--json]
@@ -42,10 +48,15 @@ and the kinematic chains of a skeleton. Lengths in metres, rotations as
 w,x,y,z quaternions, Y up.
 )";
 
-constexpr const char* kDevicesHelp = R"(usage: posebridge devices [--json]
+constexpr const char* kDevicesHelp = R"(usage: posebridge devices [--json] [--tuio[=URI] [--listen S]]
 
 Lists the HID devices this machine sees (marking those that speak the
 posebridge puppet profile) and the built-in simulators.
+
+--tuio also listens for TUIO 1.1 trackers for S seconds (default 1) on URI
+(default tuio:udp://127.0.0.1:3333; docs/protocols/tuio.md) and lists each
+source it heard, with its frames and cursors. A TUIO tracker only shows up
+while it sends.
 )";
 
 }  // namespace
@@ -120,9 +131,45 @@ int CmdSkeleton(const std::vector<std::string>& argv, std::ostream& out, std::os
   return kExitOk;
 }
 
+// The TUIO sources heard on `uri` within `seconds`, as device entries.
+Result<std::vector<Json>> ListTuioSources(const std::string& uri, double seconds) {
+  auto endpoint = ParseTuioUri(uri);
+  if (!endpoint) return Fail(endpoint.error());
+  auto listener = TuioListener::Open(*endpoint);
+  if (!listener) return Fail(listener.error());
+  std::map<std::string, std::pair<int64_t, std::set<int64_t>>> heard;  // frames, contacts
+  const auto end = std::chrono::steady_clock::now() +
+                   std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                       std::chrono::duration<double>(seconds));
+  while (std::chrono::steady_clock::now() < end) {
+    auto frames = (*listener)->Poll(std::chrono::milliseconds(20));
+    if (!frames) return Fail(frames.error());
+    for (const TuioFrame& f : *frames) {
+      auto& [count, contacts] = heard[f.source];
+      ++count;
+      contacts.insert(f.frame.began.begin(), f.frame.began.end());
+    }
+  }
+  std::vector<Json> list;
+  for (const std::string& source : (*listener)->decoder().sources()) {
+    const auto& [count, contacts] = heard[source];
+    list.push_back({{"uri", "tuio:" + (*listener)->address()},
+                    {"kind", "tuio"},
+                    {"name", source},
+                    {"frames", count},
+                    {"cursors", contacts.size()},
+                    {"simulated", false}});
+  }
+  return list;
+}
+
 int CmdDevices(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
-  OptionSpec spec{{}, {"--json", "--help"}, 0};
-  auto args = Args::Parse("devices", argv, spec);
+  OptionSpec spec{{"--tuio", "--listen"}, {"--json", "--help"}, 0};
+  std::vector<std::string> argv2 = argv;
+  for (std::string& a : argv2) {
+    if (a == "--tuio") a = "--tuio=";  // bare: the default endpoint
+  }
+  auto args = Args::Parse("devices", argv2, spec);
   if (!args) {
     err << "posebridge devices: " << args.error().ToString() << '\n';
     return kExitUsage;
@@ -158,9 +205,44 @@ int CmdDevices(const std::vector<std::string>& argv, std::ostream& out, std::ost
 #else
   hid_note = "built without hidapi: real puppets are not listed";
 #endif
+  std::string tuio_note;
+  auto listen = args->GetDouble("--listen");
+  if (!listen) {
+    err << "posebridge devices: " << listen.error().message << '\n';
+    return kExitUsage;
+  }
+  if (listen->has_value() && !args->Has("--tuio")) {
+    err << "posebridge devices: --listen is for --tuio\n";
+    return kExitUsage;
+  }
+  if (listen->has_value() && !(**listen > 0.0 && **listen <= 3600.0)) {
+    err << "posebridge devices: --listen wants seconds above 0 and at most 3600\n";
+    return kExitUsage;
+  }
+  if (args->Has("--tuio")) {
+    std::string uri = args->GetOr("--tuio", "");
+    if (uri.empty()) uri = "tuio:";
+    if (!IsTuioUri(uri)) {
+      err << "posebridge devices: --tuio=" << uri << ": not a tuio: URI\n";
+      return kExitUsage;
+    }
+    const double seconds = listen->value_or(1.0);
+    auto sources = ListTuioSources(uri, seconds);
+    if (!sources) {
+      err << "posebridge devices: " << sources.error().ToString() << '\n';
+      return kExitFailure;
+    }
+    for (Json& j : *sources) list.push_back(std::move(j));
+    if (sources->empty()) {
+      std::ostringstream note;
+      note << "no TUIO source heard on " << uri << " in " << seconds << " s";
+      tuio_note = note.str();
+    }
+  }
   if (args->Has("--json")) {
     Json j{{"devices", list}};
     if (!hid_note.empty()) j["note"] = hid_note;
+    if (!tuio_note.empty()) j["tuio_note"] = tuio_note;
     out << j.dump(2) << '\n';
     return kExitOk;
   }
@@ -169,6 +251,7 @@ int CmdDevices(const std::vector<std::string>& argv, std::ostream& out, std::ost
         << d["name"].get<std::string>() << '\n';
   }
   if (!hid_note.empty()) out << "note: " << hid_note << '\n';
+  if (!tuio_note.empty()) out << "note: " << tuio_note << '\n';
   return kExitOk;
 }
 

@@ -18,6 +18,7 @@
 #include "devices/steady_clock.h"
 #include "protocols/hid/hid_recording.h"
 #include "protocols/mapping/mapping_file.h"
+#include "devices/tuio_listener.h"
 #include "simulators/open_device.h"
 
 namespace pb::cli {
@@ -25,6 +26,8 @@ namespace {
 
 constexpr const char* kReplayHelp = R"(usage: posebridge replay FILE|URI [--skeleton S] [--speed X | --fast] [--jsonl]
        posebridge replay TOUCH.evemu [--desc DEVICE.desc] [--speed X | --fast] [--jsonl]
+                         [--gestures[=CONFIG.json] [--skeleton S]]
+       posebridge replay tuio:[udp://HOST:PORT] [--duration S] [--surface-mm W,H] [--jsonl]
                          [--gestures[=CONFIG.json] [--skeleton S]]
 
 Plays a recorded puppet session (a hid-recorder .hid file, or any device
@@ -82,6 +85,17 @@ then, for a frame that moved an arm, the pose line above (frame is the touch
 frame's index), and for a frame that moved the view
   {"t":s,"frame":n,"camera":{"target":[x,y,z],"yaw_deg":a,"pitch_deg":a,
    "distance_m":d}}
+
+A TUIO 1.1 source (docs/protocols/tuio.md) is live: tuio: listens on
+udp://127.0.0.1:3333, tuio:udp://HOST:PORT elsewhere (0.0.0.0: every
+interface; only loopback unless you say so). It runs until --duration
+seconds have passed or Ctrl-C. Frames are the 2Dcur cursors, one line per
+TUIO frame as above plus "source" (the tracker's name@address, or its
+address); x and y are micrometres across the surface when --surface-mm
+W,H gives its size (then also x_mm, y_mm), else 0..1048576, with x_norm and
+y_norm 0..1 either way. --gestures works as for recordings, on a screen of
+that size (default 300 x 200 mm). Bad datagrams and messages are warned
+about on stderr and counted in the summary; listening goes on.
 )";
 
 constexpr const char* kRecordHelp = R"(usage: posebridge record --device URI -o FILE.hid [--duration S]
@@ -320,7 +334,8 @@ std::string FaultSummary(const DeviceStats& s) {
 
 int CmdReplay(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   OptionSpec spec{{"--skeleton", "--speed", "--faults", "--mapping", "--filter-min-cutoff",
-                   "--filter-beta", "--filter-d-cutoff", "--desc", "--calibration", "--gestures"},
+                   "--filter-beta", "--filter-d-cutoff", "--desc", "--calibration", "--gestures",
+                   "--duration", "--surface-mm"},
                   {"--fast", "--jsonl", "--help", "--filter", "--no-filter", "--no-calibration"},
                   1};
   // --gestures[=CONFIG]: a bare --gestures is the built-in mapping.
@@ -336,6 +351,13 @@ int CmdReplay(const std::vector<std::string>& argv, std::ostream& out, std::ostr
   }
   if (args->positional().empty()) {
     err << "posebridge replay: name a recording or device URI (see: posebridge replay --help)\n";
+    return kExitUsage;
+  }
+  if (IsTuioUri(args->positional()[0])) {
+    return ListenTuio(args->positional()[0], *args, out, err);
+  }
+  if (args->Has("--duration") || args->Has("--surface-mm")) {
+    err << "posebridge replay: --duration and --surface-mm are for a live TUIO source (tuio:...)\n";
     return kExitUsage;
   }
   if (IsTouchRecording(args->positional()[0])) {

@@ -3,18 +3,22 @@
 #include <cmath>
 #include <optional>
 #include <ostream>
+#include <map>
+#include <memory>
+#include <sstream>
 #include <thread>
 
 #include "cli/cli.h"
 #include "cli/common.h"
 #include "devices/touch_gestures.h"
+#include "devices/tuio_listener.h"
 #include "protocols/evdev/evemu_recording.h"
 #include "protocols/evdev/mt_frame_assembler.h"
 
 namespace pb::cli {
 namespace {
 
-Json ContactJson(const TouchContact& c, const TouchAxes& axes) {
+Json ContactJson(const TouchContact& c, const TouchAxes& axes, bool normalized) {
   Json j{{"id", c.id}};
   if (c.slot >= 0) j["slot"] = c.slot;
   j["x"] = c.x;
@@ -22,6 +26,10 @@ Json ContactJson(const TouchContact& c, const TouchAxes& axes) {
   if (axes.has_mm()) {
     j["x_mm"] = std::round(axes.XMm(c.x) * 1000.0) / 1000.0;
     j["y_mm"] = std::round(axes.YMm(c.y) * 1000.0) / 1000.0;
+  }
+  if (normalized) {
+    j["x_norm"] = std::round(axes.XNorm(c.x) * 1e6) / 1e6;
+    j["y_norm"] = std::round(axes.YNorm(c.y) * 1e6) / 1e6;
   }
   if (c.pressure) j["pressure"] = *c.pressure;
   if (c.touch_major) j["touch_major"] = *c.touch_major;
@@ -64,6 +72,97 @@ struct GestureReplay {
   std::optional<TouchGestureMapper> mapper;
   std::vector<Transform> models;
   int64_t events = 0, poses = 0;
+};
+
+// What a touch replay does with each frame, whatever made it (a recording
+// through the frame assembler, or a TUIO listener): the gestures when
+// --gestures asks for them, and the JSON lines when --jsonl does.
+class TouchSink {
+ public:
+  // Reads --gestures, --skeleton and --jsonl. The screen is the device's
+  // size in mm when its axes give it, else 300 x 200 mm.
+  static Result<TouchSink> Create(const Args& args, const TouchAxes& axes) {
+    TouchSink sink;
+    sink.jsonl_ = args.Has("--jsonl");
+    if (!args.Has("--gestures")) return sink;
+    const std::string config_path = args.GetOr("--gestures", "");
+    auto config = config_path.empty() ? Result<TouchGestureConfig>(DefaultTouchGestureConfig())
+                                      : LoadTouchGestureConfig(config_path);
+    if (!config) return Fail(config.error());
+    auto skel = LoadSkeleton(args.GetOr("--skeleton", "default"));
+    if (!skel) return Fail(skel.error());
+    // On the heap: the mapper borrows the skeleton, and the sink moves.
+    sink.g_ = std::make_unique<GestureReplay>(
+        GestureReplay{std::move(*skel), {}, {}, std::nullopt, {}, 0, 0});
+    GestureReplay& g = *sink.g_;
+    auto mapper = TouchGestureMapper::Create(g.skeleton, std::move(*config));
+    if (!mapper) return Fail(mapper.error());
+    g.mapper.emplace(std::move(*mapper));
+    g.pose = Pose::Rest(g.skeleton);
+    g.models.resize(static_cast<size_t>(g.skeleton.num_joints()));
+    double w = 300.0, h = 200.0;
+    if (axes.has_mm() && axes.x.maximum > axes.x.minimum && axes.y.maximum > axes.y.minimum) {
+      // In double: a hostile header's INT32_MIN..INT32_MAX would overflow.
+      w = (double(axes.x.maximum) - double(axes.x.minimum)) / axes.x.resolution;
+      h = (double(axes.y.maximum) - double(axes.y.minimum)) / axes.y.resolution;
+    }
+    g.camera = GestureCamera(g.skeleton, g.pose, w, h);
+    return sink;
+  }
+
+  // One frame: maps and applies its gestures, and prints its lines.
+  // `source` (TUIO) is added to frame lines when given; `normalized` adds
+  // x_norm / y_norm to contacts.
+  Result<void> Frame(const TouchFrame& frame, const TouchAxes& axes, std::ostream& out,
+                     const std::string* source = nullptr, bool normalized = false) {
+    const double t_s = static_cast<double>(frame.time_us) / 1e6;
+    if (g_) {
+      GestureReplay& g = *g_;
+      auto mapped = g.mapper->Update(frame, axes, g.pose, g.camera);
+      if (!mapped) return Fail(mapped.error());
+      auto applied = ApplyPoseCommand(g.skeleton, g.pose, mapped->command, &g.camera);
+      if (!applied) return Fail(applied.error());
+      g.pose = std::move(applied->pose);
+      g.events += static_cast<int64_t>(mapped->events.size());
+      if (!mapped->command.ik_targets.empty()) ++g.poses;
+      if (!jsonl_) return {};
+      for (const GestureEvent& ge : mapped->events) {
+        WriteJsonLine(out, GestureEventJson(ge, t_s, frame.index));
+      }
+      if (!mapped->command.ik_targets.empty()) {
+        WriteJsonLine(out, PoseLine(g.skeleton, g.pose, t_s, frame.index, g.models));
+      }
+      if (!mapped->command.camera.empty()) {
+        WriteJsonLine(out, CameraJson(g.camera, t_s, frame.index));
+      }
+      return {};
+    }
+    if (!jsonl_) return {};
+    Json contacts = Json::array();
+    for (const TouchContact& c : frame.contacts) contacts.push_back(ContactJson(c, axes, normalized));
+    Json j{{"t", t_s}};
+    if (source) j["source"] = *source;
+    j["frame"] = frame.index;
+    j["contacts"] = contacts;
+    j["began"] = frame.began;
+    j["ended"] = frame.ended;
+    j["btn_touch"] = frame.btn_touch;
+    if (frame.tool_fingers > 0) j["tool_fingers"] = frame.tool_fingers;
+    if (frame.resynced) j["resynced"] = true;
+    WriteJsonLine(out, j);
+    return {};
+  }
+
+  // "; gestures: N events, M poses", or nothing without --gestures.
+  std::string Summary() const {
+    if (!g_) return {};
+    return "; gestures: " + std::to_string(g_->events) + " events, " + std::to_string(g_->poses) +
+           " poses";
+  }
+
+ private:
+  bool jsonl_ = false;
+  std::unique_ptr<GestureReplay> g_;
 };
 
 }  // namespace
@@ -130,37 +229,10 @@ int ReplayTouch(const std::string& path, const Args& args, std::ostream& out, st
     return kExitFailure;
   }
   MtFrameAssembler assembler(rec->device);
-  std::optional<GestureReplay> g;
-  if (gestures) {
-    const std::string config_path = args.GetOr("--gestures", "");
-    auto config = config_path.empty() ? Result<TouchGestureConfig>(DefaultTouchGestureConfig())
-                                      : LoadTouchGestureConfig(config_path);
-    if (!config) {
-      err << "posebridge replay: " << config.error().ToString() << '\n';
-      return kExitFailure;
-    }
-    auto skel = LoadSkeleton(args.GetOr("--skeleton", "default"));
-    if (!skel) {
-      err << "posebridge replay: " << skel.error().ToString() << '\n';
-      return kExitFailure;
-    }
-    g.emplace(GestureReplay{std::move(*skel), {}, {}, std::nullopt, {}, 0, 0});
-    auto mapper = TouchGestureMapper::Create(g->skeleton, std::move(*config));
-    if (!mapper) {
-      err << "posebridge replay: " << mapper.error().ToString() << '\n';
-      return kExitFailure;
-    }
-    g->mapper.emplace(std::move(*mapper));
-    g->pose = Pose::Rest(g->skeleton);
-    g->models.resize(static_cast<size_t>(g->skeleton.num_joints()));
-    const TouchAxes& axes = assembler.axes();
-    double w = 300.0, h = 200.0;
-    if (axes.has_mm() && axes.x.maximum > axes.x.minimum && axes.y.maximum > axes.y.minimum) {
-      // In double: a hostile header's INT32_MIN..INT32_MAX would overflow.
-      w = (double(axes.x.maximum) - double(axes.x.minimum)) / axes.x.resolution;
-      h = (double(axes.y.maximum) - double(axes.y.minimum)) / axes.y.resolution;
-    }
-    g->camera = GestureCamera(g->skeleton, g->pose, w, h);
+  auto sink = TouchSink::Create(args, assembler.axes());
+  if (!sink) {
+    err << "posebridge replay: " << sink.error().ToString() << '\n';
+    return kExitFailure;
   }
   const bool jsonl = args.Has("--jsonl");
   const bool paced = !args.Has("--fast");
@@ -177,42 +249,12 @@ int ReplayTouch(const std::string& path, const Args& args, std::ostream& out, st
           start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                       std::chrono::duration<double>(last_t / pace)));
     }
-    if (g) {
-      auto mapped = g->mapper->Update(*frame, assembler.axes(), g->pose, g->camera);
-      if (!mapped) {
-        err << "posebridge replay: " << path << ": frame " << frame->index << ": "
-            << mapped.error().ToString() << '\n';
-        return kExitFailure;
-      }
-      auto applied = ApplyPoseCommand(g->skeleton, g->pose, mapped->command, &g->camera);
-      if (!applied) {
-        err << "posebridge replay: " << path << ": frame " << frame->index << ": "
-            << applied.error().ToString() << '\n';
-        return kExitFailure;
-      }
-      g->pose = std::move(applied->pose);
-      g->events += static_cast<int64_t>(mapped->events.size());
-      if (!mapped->command.ik_targets.empty()) ++g->poses;
-      if (!jsonl) continue;
-      for (const GestureEvent& ge : mapped->events) {
-        WriteJsonLine(out, GestureEventJson(ge, last_t, frame->index));
-      }
-      if (!mapped->command.ik_targets.empty()) {
-        WriteJsonLine(out, PoseLine(g->skeleton, g->pose, last_t, frame->index, g->models));
-      }
-      if (!mapped->command.camera.empty()) {
-        WriteJsonLine(out, CameraJson(g->camera, last_t, frame->index));
-      }
-      continue;
+    auto done = sink->Frame(*frame, assembler.axes(), out);
+    if (!done) {
+      err << "posebridge replay: " << path << ": frame " << frame->index << ": "
+          << done.error().ToString() << '\n';
+      return kExitFailure;
     }
-    if (!jsonl) continue;
-    Json contacts = Json::array();
-    for (const TouchContact& c : frame->contacts) contacts.push_back(ContactJson(c, assembler.axes()));
-    Json j{{"t", last_t}, {"frame", frame->index}, {"contacts", contacts},
-           {"began", frame->began}, {"ended", frame->ended}, {"btn_touch", frame->btn_touch}};
-    if (frame->tool_fingers > 0) j["tool_fingers"] = frame->tool_fingers;
-    if (frame->resynced) j["resynced"] = true;
-    WriteJsonLine(out, j);
   }
   out.flush();
   if (!jsonl) {
@@ -231,8 +273,140 @@ int ReplayTouch(const std::string& path, const Args& args, std::ostream& out, st
     } else {
       out << ", not a multitouch device (no ABS_MT_POSITION_X/Y)";
     }
-    if (g) out << "; gestures: " << g->events << " events, " << g->poses << " poses";
-    out << '\n';
+    out << sink->Summary() << '\n';
+  }
+  return kExitOk;
+}
+
+namespace {
+
+// --surface-mm W,H: the TUIO surface's size, for millimetres and gestures.
+Result<std::optional<std::pair<double, double>>> SurfaceOption(const Args& args) {
+  auto v = args.Get("--surface-mm");
+  if (!v) return std::optional<std::pair<double, double>>();
+  std::istringstream in(*v);
+  double w = 0.0, h = 0.0;
+  char comma = 0;
+  if (!(in >> w >> comma >> h) || comma != ',' || !(in >> std::ws).eof() || !(w > 0.0) ||
+      !(h > 0.0) || w > kTuioMaxSurfaceMm || h > kTuioMaxSurfaceMm) {
+    return Fail(ErrorCode::kInvalidArgument,
+                "--surface-mm wants WIDTH,HEIGHT in millimetres, each above 0 and at most " +
+                    std::to_string(static_cast<int>(kTuioMaxSurfaceMm)) + " (got '" + *v + "')");
+  }
+  return std::optional<std::pair<double, double>>(std::pair{w, h});
+}
+
+// Says what went wrong with the network's input, the first few times.
+class NetworkComplaints {
+ public:
+  void Check(const std::string& what, int64_t count, const std::string& last, std::ostream& err) {
+    if (count == seen_[what]) return;
+    seen_[what] = count;
+    if (++said_ <= kMax) {
+      err << "posebridge replay: warning: " << last << '\n';
+    } else if (said_ == kMax + 1) {
+      err << "posebridge replay: warning: more bad input; counted in the summary only\n";
+    }
+  }
+
+ private:
+  static constexpr int kMax = 10;
+  std::map<std::string, int64_t> seen_;
+  int said_ = 0;
+};
+
+}  // namespace
+
+int ListenTuio(const std::string& uri, const Args& args, std::ostream& out, std::ostream& err) {
+  for (const char* opt : {"--faults", "--mapping", "--filter", "--no-filter", "--filter-min-cutoff",
+                          "--filter-beta", "--filter-d-cutoff", "--desc", "--speed", "--fast",
+                          "--calibration", "--no-calibration"}) {
+    if (args.Has(opt)) {
+      err << "posebridge replay: " << opt << " is not for a live TUIO source (" << uri << ")\n";
+      return kExitUsage;
+    }
+  }
+  if (args.Has("--skeleton") && !args.Has("--gestures")) {
+    err << "posebridge replay: --skeleton is for puppets, or for TUIO with --gestures\n";
+    return kExitUsage;
+  }
+  auto endpoint = ParseTuioUri(uri);
+  if (!endpoint) {
+    err << "posebridge replay: " << endpoint.error().ToString() << '\n';
+    return kExitUsage;
+  }
+  auto surface = SurfaceOption(args);
+  if (!surface) {
+    err << "posebridge replay: " << surface.error().message << '\n';
+    return kExitUsage;
+  }
+  auto duration = args.GetDouble("--duration");
+  if (!duration) {
+    err << "posebridge replay: " << duration.error().message << '\n';
+    return kExitUsage;
+  }
+  if (duration->has_value() && !(**duration > 0.0)) {
+    err << "posebridge replay: --duration must be > 0\n";
+    return kExitUsage;
+  }
+  auto listener = TuioListener::Open(*endpoint, *surface);
+  if (!listener) {
+    err << "posebridge replay: " << listener.error().ToString() << '\n';
+    return kExitFailure;
+  }
+  TuioListener& l = **listener;
+  auto sink = TouchSink::Create(args, l.decoder().axes());
+  if (!sink) {
+    err << "posebridge replay: " << sink.error().ToString() << '\n';
+    return kExitFailure;
+  }
+  err << "posebridge replay: listening for TUIO on " << l.address()
+      << (duration->has_value() ? "" : "; Ctrl-C stops") << '\n';
+  InstallStopHandler();
+  const auto start = std::chrono::steady_clock::now();
+  const auto end = duration->has_value()
+                       ? start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                     std::chrono::duration<double>(**duration))
+                       : std::chrono::steady_clock::time_point::max();
+  NetworkComplaints complaints;
+  double last_t = 0.0;
+  while (!StopRequested()) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= end) break;
+    const auto wait = std::min<std::chrono::steady_clock::duration>(
+        end - now, std::chrono::milliseconds(100));
+    auto frames = l.Poll(std::chrono::ceil<std::chrono::milliseconds>(wait));
+    if (!frames) {
+      err << "posebridge replay: " << frames.error().ToString() << '\n';
+      return kExitFailure;
+    }
+    complaints.Check("packets", l.stats().bad_packets, l.stats().last_error, err);
+    complaints.Check("messages", l.decoder().stats().bad_messages,
+                     l.decoder().stats().last_error, err);
+    for (const TuioFrame& f : *frames) {
+      last_t = static_cast<double>(f.frame.time_us) / 1e6;
+      auto done = sink->Frame(f.frame, l.decoder().axes(), out, &f.source, true);
+      if (!done) {
+        err << "posebridge replay: TUIO " << f.source << ": frame " << f.frame.index << ": "
+            << done.error().ToString() << '\n';
+        return kExitFailure;
+      }
+    }
+    out.flush();
+  }
+  if (!args.Has("--jsonl")) {
+    const TuioStats& s = l.decoder().stats();
+    const std::vector<std::string> sources = l.decoder().sources();
+    out << "TUIO " << l.address() << ": " << s.frames << " frames";
+    if (s.frames > 0) out << " up to " << last_t << " s";
+    out << " from " << sources.size() << (sources.size() == 1 ? " source" : " sources");
+    for (size_t k = 0; k < sources.size(); ++k) out << (k == 0 ? " (" : ", ") << sources[k];
+    if (!sources.empty()) out << ')';
+    out << ", " << s.contacts << " contacts, at most " << s.max_concurrent << " at once";
+    if (s.late_frames > 0) out << ", " << s.late_frames << " late frames dropped";
+    if (l.stats().bad_packets > 0) out << ", " << l.stats().bad_packets << " datagrams not OSC";
+    if (s.bad_messages > 0) out << ", " << s.bad_messages << " bad TUIO messages";
+    out << sink->Summary() << '\n';
   }
   return kExitOk;
 }

@@ -20,7 +20,7 @@ fi
 if [[ $(id -u) -eq 0 ]]; then scripts/install-deps.sh --fuzz; fi
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DPB_BUILD_TESTS=OFF -DPB_BUILD_FUZZERS=ON -DPB_WITH_HIDAPI=OFF >/dev/null
-targets=(hid_recording_fuzz report_descriptor_fuzz puppet_decoder_fuzz mapping_file_fuzz anvil_annotation_fuzz anvil_spec_fuzz collada_reader_fuzz evemu_fuzz calibration_file_fuzz)
+targets=(hid_recording_fuzz report_descriptor_fuzz puppet_decoder_fuzz mapping_file_fuzz anvil_annotation_fuzz anvil_spec_fuzz collada_reader_fuzz evemu_fuzz tuio_fuzz calibration_file_fuzz)
 cmake --build build-fuzz -j"$(nproc)" --target "${targets[@]}"
 
 shared=../shared/data
@@ -45,6 +45,29 @@ seed anvil_spec_fuzz examples/*.xml "$shared"/anvil/*/*.xml
 seed collada_reader_fuzz examples/*.dae "$shared"/collada/*.dae "$shared"/collada/*/*.dae "$shared"/collada/*/*/*.dae
 seed calibration_file_fuzz examples/*.cal
 seed evemu_fuzz "$shared"/recordings/evemu/*.e* "$shared"/recordings/evemu/*.desc
+seed tuio_fuzz
+# Two TUIO frames (a cursor down, then lifted), as tests/fuzz/tuio_fuzz.cc
+# splits datagrams.
+command -v python3 >/dev/null && python3 - "$corpus/tuio_fuzz/two-frames" <<'PY'
+import struct, sys
+def s(t):
+    b = t.encode() + b"\0"
+    return b + b"\0" * (-len(b) % 4)
+def msg(types, *args):
+    out = s("/tuio/2Dcur") + s("," + types)
+    for t, a in zip(types, args):
+        out += s(a) if t == "s" else struct.pack(">i" if t == "i" else ">f", a)
+    return out
+def bundle(*msgs):
+    out = b"#bundle\0" + struct.pack(">II", 0, 1)
+    for m in msgs:
+        out += struct.pack(">i", len(m)) + m
+    return out
+a = bundle(msg("ss", "source", "fuzz@127.0.0.1"), msg("si", "alive", 1),
+           msg("sifffff", "set", 1, 0.5, 0.25, 0.0, 0.0, 0.0), msg("si", "fseq", 1))
+b = bundle(msg("s", "alive"), msg("si", "fseq", 2))
+open(sys.argv[1], "wb").write(a + b"\n--\n" + b)
+PY
 
 for t in "${targets[@]}"; do
   echo "fuzz: $t for ${seconds}s"
