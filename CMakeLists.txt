@@ -24,6 +24,9 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 # liblo reads OSC messages for the TUIO decoder (protocols/tuio).
 pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
+# libevdev reads touchscreens (devices/evdev_touch_device) and describes
+# replayed ones the same way.
+pkg_check_modules(LIBEVDEV REQUIRED IMPORTED_TARGET libevdev)
 
 if(PB_WITH_HIDAPI)
   pkg_check_modules(HIDAPI IMPORTED_TARGET hidapi-hidraw)

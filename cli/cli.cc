@@ -9,6 +9,7 @@
 #include "cli/common.h"
 #include "core/kinematics/forward_kinematics.h"
 #include "core/skeleton/default_humanoid.h"
+#include "devices/evdev_touch_device.h"
 #include "devices/tuio_listener.h"
 #ifdef PB_WITH_HIDAPI
 #include "devices/hidapi_puppet_device.h"
@@ -34,11 +35,12 @@ commands:
   export     export key poses as COLLADA or BVH, or an annotation as ELAN EAF
   skeleton   show a skeleton's joints and chains
   ik         place a chain's end effector on a target (inverse kinematics)
-  devices    list puppets, simulators and (--tuio) TUIO sources
+  devices    list puppets, touchscreens, simulators and (--tuio) TUIO sources
 
 Run 'posebridge COMMAND --help' for a command's options.
 Device URIs: hid:VID:PID[:SERIAL], hidraw:/dev/hidrawN, replay:FILE, sim:virtual-puppet,
-             sim:calibration-puppet, tuio:[udp://HOST:PORT] (touch, for replay)
+             sim:calibration-puppet, tuio:[udp://HOST:PORT],
+             evdev:/dev/input/eventN (touch, for replay)
 )";
 
 constexpr const char* kSkeletonHelp = R"(usage: posebridge skeleton default|FILE.dae|FILE.zae [--json]
@@ -51,7 +53,9 @@ w,x,y,z quaternions, Y up.
 constexpr const char* kDevicesHelp = R"(usage: posebridge devices [--json] [--tuio[=URI] [--listen S]]
 
 Lists the HID devices this machine sees (marking those that speak the
-posebridge puppet profile) and the built-in simulators.
+posebridge puppet profile), the multitouch screens and touchpads under
+/dev/input (evdev:... URIs; nodes it may not read are named in a note), and
+the built-in simulators.
 
 --tuio also listens for TUIO 1.1 trackers for S seconds (default 1) on URI
 (default tuio:udp://127.0.0.1:3333; docs/protocols/tuio.md) and lists each
@@ -205,6 +209,21 @@ int CmdDevices(const std::vector<std::string>& argv, std::ostream& out, std::ost
 #else
   hid_note = "built without hidapi: real puppets are not listed";
 #endif
+  std::string evdev_note;
+  auto touch = ListEvdevTouchDevices();
+  if (!touch) {
+    evdev_note = touch.error().ToString();
+  } else {
+    for (const EvdevListing& t : touch->devices) {
+      list.push_back({{"uri", t.uri},
+                      {"kind", t.direct ? "touchscreen" : "touchpad"},
+                      {"name", t.name},
+                      {"simulated", false}});
+    }
+    for (const std::string& why : touch->unreadable) {
+      evdev_note += (evdev_note.empty() ? "" : "; ") + why;
+    }
+  }
   std::string tuio_note;
   auto listen = args->GetDouble("--listen");
   if (!listen) {
@@ -243,6 +262,7 @@ int CmdDevices(const std::vector<std::string>& argv, std::ostream& out, std::ost
     Json j{{"devices", list}};
     if (!hid_note.empty()) j["note"] = hid_note;
     if (!tuio_note.empty()) j["tuio_note"] = tuio_note;
+    if (!evdev_note.empty()) j["evdev_note"] = evdev_note;
     out << j.dump(2) << '\n';
     return kExitOk;
   }
@@ -252,6 +272,7 @@ int CmdDevices(const std::vector<std::string>& argv, std::ostream& out, std::ost
   }
   if (!hid_note.empty()) out << "note: " << hid_note << '\n';
   if (!tuio_note.empty()) out << "note: " << tuio_note << '\n';
+  if (!evdev_note.empty()) out << "note: " << evdev_note << '\n';
   return kExitOk;
 }
 

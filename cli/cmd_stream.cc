@@ -18,6 +18,7 @@
 #include "devices/steady_clock.h"
 #include "protocols/hid/hid_recording.h"
 #include "protocols/mapping/mapping_file.h"
+#include "devices/evdev_touch_device.h"
 #include "devices/tuio_listener.h"
 #include "simulators/open_device.h"
 
@@ -28,6 +29,8 @@ constexpr const char* kReplayHelp = R"(usage: posebridge replay FILE|URI [--skel
        posebridge replay TOUCH.evemu [--desc DEVICE.desc] [--speed X | --fast] [--jsonl]
                          [--gestures[=CONFIG.json] [--skeleton S]]
        posebridge replay tuio:[udp://HOST:PORT] [--duration S] [--surface-mm W,H] [--jsonl]
+                         [--gestures[=CONFIG.json] [--skeleton S]]
+       posebridge replay evdev:/dev/input/eventN [--grab] [--duration S] [--jsonl]
                          [--gestures[=CONFIG.json] [--skeleton S]]
 
 Plays a recorded puppet session (a hid-recorder .hid file, or any device
@@ -96,6 +99,13 @@ W,H gives its size (then also x_mm, y_mm), else 0..1048576, with x_norm and
 y_norm 0..1 either way. --gestures works as for recordings, on a screen of
 that size (default 300 x 200 mm). Bad datagrams and messages are warned
 about on stderr and counted in the summary; listening goes on.
+
+A live touchscreen or touchpad is evdev:/dev/input/eventN (read through
+libevdev; 'posebridge devices' lists them). It prints the same lines as a
+recording, until --duration or Ctrl-C; --grab takes it exclusively, so the
+desktop does not act on the fingers too. After a SYN_DROPPED (the kernel's
+buffer overflowed) the state is resynced through libevdev and that frame
+carries "resynced":true.
 )";
 
 constexpr const char* kRecordHelp = R"(usage: posebridge record --device URI -o FILE.hid [--duration S]
@@ -336,7 +346,7 @@ int CmdReplay(const std::vector<std::string>& argv, std::ostream& out, std::ostr
   OptionSpec spec{{"--skeleton", "--speed", "--faults", "--mapping", "--filter-min-cutoff",
                    "--filter-beta", "--filter-d-cutoff", "--desc", "--calibration", "--gestures",
                    "--duration", "--surface-mm"},
-                  {"--fast", "--jsonl", "--help", "--filter", "--no-filter", "--no-calibration"},
+                  {"--fast", "--jsonl", "--help", "--filter", "--no-filter", "--no-calibration", "--grab"},
                   1};
   // --gestures[=CONFIG]: a bare --gestures is the built-in mapping.
   std::vector<std::string> argv2 = argv;
@@ -356,8 +366,12 @@ int CmdReplay(const std::vector<std::string>& argv, std::ostream& out, std::ostr
   if (IsTuioUri(args->positional()[0])) {
     return ListenTuio(args->positional()[0], *args, out, err);
   }
-  if (args->Has("--duration") || args->Has("--surface-mm")) {
-    err << "posebridge replay: --duration and --surface-mm are for a live TUIO source (tuio:...)\n";
+  if (IsEvdevUri(args->positional()[0])) {
+    return ReadEvdev(args->positional()[0], *args, out, err);
+  }
+  if (args->Has("--duration") || args->Has("--surface-mm") || args->Has("--grab")) {
+    err << "posebridge replay: --duration, --surface-mm and --grab are for live touch input "
+           "(tuio:..., evdev:...)\n";
     return kExitUsage;
   }
   if (IsTouchRecording(args->positional()[0])) {

@@ -10,6 +10,7 @@
 
 #include "cli/cli.h"
 #include "cli/common.h"
+#include "devices/evdev_touch_device.h"
 #include "devices/touch_gestures.h"
 #include "devices/tuio_listener.h"
 #include "protocols/evdev/evemu_recording.h"
@@ -228,7 +229,14 @@ int ReplayTouch(const std::string& path, const Args& args, std::ostream& out, st
         << ": holds events only; give its description with --desc FILE.desc\n";
     return kExitFailure;
   }
-  MtFrameAssembler assembler(rec->device);
+  // The description as the evdev backend reads a real device's: through
+  // libevdev (devices/evdev_touch_device.h).
+  auto described = ThroughLibevdev(rec->device);
+  if (!described) {
+    err << "posebridge replay: " << path << ": " << described.error().message << '\n';
+    return kExitFailure;
+  }
+  MtFrameAssembler assembler(*described);
   auto sink = TouchSink::Create(args, assembler.axes());
   if (!sink) {
     err << "posebridge replay: " << sink.error().ToString() << '\n';
@@ -406,6 +414,83 @@ int ListenTuio(const std::string& uri, const Args& args, std::ostream& out, std:
     if (s.late_frames > 0) out << ", " << s.late_frames << " late frames dropped";
     if (l.stats().bad_packets > 0) out << ", " << l.stats().bad_packets << " datagrams not OSC";
     if (s.bad_messages > 0) out << ", " << s.bad_messages << " bad TUIO messages";
+    out << sink->Summary() << '\n';
+  }
+  return kExitOk;
+}
+
+int ReadEvdev(const std::string& uri, const Args& args, std::ostream& out, std::ostream& err) {
+  for (const char* opt : {"--faults", "--mapping", "--filter", "--no-filter", "--filter-min-cutoff",
+                          "--filter-beta", "--filter-d-cutoff", "--desc", "--speed", "--fast",
+                          "--calibration", "--no-calibration", "--surface-mm"}) {
+    if (args.Has(opt)) {
+      err << "posebridge replay: " << opt << " is not for a live touch device (" << uri << ")\n";
+      return kExitUsage;
+    }
+  }
+  if (args.Has("--skeleton") && !args.Has("--gestures")) {
+    err << "posebridge replay: --skeleton is for puppets, or for touch with --gestures\n";
+    return kExitUsage;
+  }
+  auto path = ParseEvdevUri(uri);
+  if (!path) {
+    err << "posebridge replay: " << path.error().message << '\n';
+    return kExitUsage;
+  }
+  auto duration = args.GetDouble("--duration");
+  if (!duration) {
+    err << "posebridge replay: " << duration.error().message << '\n';
+    return kExitUsage;
+  }
+  if (duration->has_value() && !(**duration > 0.0)) {
+    err << "posebridge replay: --duration must be > 0\n";
+    return kExitUsage;
+  }
+  auto device = EvdevTouchDevice::Open(*path, args.Has("--grab"));
+  if (!device) {
+    err << "posebridge replay: " << device.error().ToString() << '\n';
+    return kExitFailure;
+  }
+  EvdevTouchDevice& d = **device;
+  const TouchAxes& axes = d.assembler().axes();
+  auto sink = TouchSink::Create(args, axes);
+  if (!sink) {
+    err << "posebridge replay: " << sink.error().ToString() << '\n';
+    return kExitFailure;
+  }
+  err << "posebridge replay: reading " << d.info().name << " (" << *path << ")"
+      << (duration->has_value() ? "" : "; Ctrl-C stops") << '\n';
+  InstallStopHandler();
+  const auto start = std::chrono::steady_clock::now();
+  const auto end = duration->has_value()
+                       ? start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                     std::chrono::duration<double>(**duration))
+                       : std::chrono::steady_clock::time_point::max();
+  while (!StopRequested()) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= end) break;
+    const auto wait =
+        std::min<std::chrono::steady_clock::duration>(end - now, std::chrono::milliseconds(100));
+    auto frames = d.Poll(std::chrono::ceil<std::chrono::milliseconds>(wait));
+    if (!frames) {
+      err << "posebridge replay: " << frames.error().ToString() << '\n';
+      return kExitFailure;
+    }
+    for (const TouchFrame& f : *frames) {
+      auto done = sink->Frame(f, axes, out);
+      if (!done) {
+        err << "posebridge replay: " << *path << ": frame " << f.index << ": "
+            << done.error().ToString() << '\n';
+        return kExitFailure;
+      }
+    }
+    out.flush();
+  }
+  if (!args.Has("--jsonl")) {
+    const MtStats& s = d.assembler().stats();
+    out << d.info().name << " (" << *path << "): " << s.frames << " frames, " << s.contacts
+        << " contacts, at most " << s.max_concurrent << " at once";
+    if (d.stats().resyncs > 0) out << ", " << d.stats().resyncs << " SYN_DROPPED resynced";
     out << sink->Summary() << '\n';
   }
   return kExitOk;

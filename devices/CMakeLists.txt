@@ -12,8 +12,10 @@ add_library(pb_devices
   usb_hotplug.cc
   touch_gestures.cc
   tuio_listener.cc
+  evdev_touch_device.cc
 )
-target_link_libraries(pb_devices PUBLIC pb_protocols PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(pb_devices PUBLIC pb_protocols PRIVATE nlohmann_json::nlohmann_json
+                                                         PkgConfig::LIBEVDEV)
 if(PB_WITH_HIDAPI)
   target_sources(pb_devices PRIVATE hidapi_puppet_device.cc)
   target_link_libraries(pb_devices PRIVATE PkgConfig::HIDAPI)

@@ -61,7 +61,8 @@ Result<DeviceUri> ParseDeviceUri(std::string_view uri) {
   if (scheme == "evdev" || scheme == "tuio") {
     return Fail(ErrorCode::kUnsupported,
                 "device URI '" + std::string(uri) + "': " + std::string(scheme) +
-                    " devices (multitouch) are not supported yet");
+                    " devices are touch input: they replay as touch frames and gestures "
+                    "('posebridge replay URI --gestures'); puppet commands do not take them yet");
   }
   if (!scheme.empty() && scheme.size() > 1) {  // "C:" style drive letters aside
     return bad("unknown scheme '" + std::string(scheme) +

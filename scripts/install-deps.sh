@@ -14,7 +14,7 @@ set -euo pipefail
 packages=(
   cmake ninja-build g++ pkg-config
   libeigen3-dev libpugixml-dev libexpected-dev nlohmann-json3-dev
-  libhidapi-dev libusb-1.0-0-dev libzip-dev liblo-dev
+  libhidapi-dev libusb-1.0-0-dev libzip-dev liblo-dev libevdev-dev
   libgtest-dev libgmock-dev
 )
 case "${1:-}" in

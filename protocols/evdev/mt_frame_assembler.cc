@@ -58,6 +58,14 @@ void MtFrameAssembler::SetValue(Values* v, uint16_t code, int32_t value) {
   v->any = true;
 }
 
+void MtFrameAssembler::SyncedByBackend() {
+  ++stats_.syn_dropped;
+  dropping_ = false;
+  resynced_ = true;
+  pending_ = Values{};
+  reported_.clear();
+}
+
 std::optional<TouchFrame> MtFrameAssembler::Feed(const EvdevEvent& e) {
   ++stats_.events;
   if (dropping_) {

@@ -95,6 +95,13 @@ class MtFrameAssembler {
   // Feeds one event; returns the frame its SYN_REPORT completes.
   std::optional<TouchFrame> Feed(const EvdevEvent& event);
 
+  // For a backend that resynchronises itself (libevdev's sync mode, which
+  // has already discarded the kernel's events up to the SYN_REPORT): counts
+  // a SYN_DROPPED, forgets a half-reported protocol A frame, and marks the
+  // next frame `resynced`. The events that follow (the state difference)
+  // are fed as usual; nothing is discarded.
+  void SyncedByBackend();
+
   const MtStats& stats() const { return stats_; }
 
  private:
