@@ -31,9 +31,9 @@ class Args;
 // .event), which CmdReplay hands over to.
 bool IsTouchRecording(const std::string& path);
 int ReplayTouch(const std::string& path, const Args& args, std::ostream& out, std::ostream& err);
-// `posebridge replay tuio:...`: listens to a TUIO source (devices/tuio_listener.h).
 // `posebridge replay evdev:/dev/input/eventN`: a live touchscreen.
 int ReadEvdev(const std::string& uri, const Args& args, std::ostream& out, std::ostream& err);
+// `posebridge replay tuio:...`: listens to a TUIO source (devices/tuio_listener.h).
 int ListenTuio(const std::string& uri, const Args& args, std::ostream& out, std::ostream& err);
 
 }  // namespace pb::cli

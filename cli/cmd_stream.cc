@@ -1,5 +1,6 @@
 // The streaming subcommands: replay, record, capture.
 #include <algorithm>
+#include <type_traits>
 #include <cmath>
 #include <filesystem>
 #include <ostream>
@@ -18,6 +19,7 @@
 #include "devices/steady_clock.h"
 #include "protocols/hid/hid_recording.h"
 #include "protocols/mapping/mapping_file.h"
+#include "cli/touch_mix.h"
 #include "devices/evdev_touch_device.h"
 #include "devices/tuio_listener.h"
 #include "simulators/open_device.h"
@@ -30,6 +32,8 @@ constexpr const char* kReplayHelp = R"(usage: posebridge replay FILE|URI [--skel
                          [--gestures[=CONFIG.json] [--skeleton S]]
        posebridge replay tuio:[udp://HOST:PORT] [--duration S] [--surface-mm W,H] [--jsonl]
                          [--gestures[=CONFIG.json] [--skeleton S]]
+       posebridge replay PUPPET.hid --touch TOUCH.evemu [--mix ownership|last-writer|priority]
+                         [--owner REGION=SOURCE,...] [--priority SOURCE=N,...] [--jsonl]
        posebridge replay evdev:/dev/input/eventN [--grab] [--duration S] [--jsonl]
                          [--gestures[=CONFIG.json] [--skeleton S]]
 
@@ -99,6 +103,15 @@ W,H gives its size (then also x_mm, y_mm), else 0..1048576, with x_norm and
 y_norm 0..1 either way. --gestures works as for recordings, on a screen of
 that size (default 300 x 200 mm). Bad datagrams and messages are warned
 about on stderr and counted in the summary; listening goes on.
+
+Several sources at once (docs/devices/several-sources.md): --touch
+TOUCH.evemu [--desc D.desc] [--gestures=CONFIG] mixes a touch recording's
+gestures into a puppet replay, frame by frame by time (both start at 0).
+--mix ownership (default: the arms follow the touch, the rest the puppet;
+--owner l_arm=touch,body=puppet,... sets it), --mix last-writer (a region
+follows whoever last moved it; a still puppet takes nothing back), or --mix
+priority (--priority touch=1,puppet=0: the higher source active on a
+region holds it). The pose lines are the mixed pose.
 
 A live touchscreen or touchpad is evdev:/dev/input/eventN (read through
 libevdev; 'posebridge devices' lists them). It prints the same lines as a
@@ -284,7 +297,8 @@ int Report(std::ostream& err, const char* cmd, const Error& e, int code = kExitF
   return code;
 }
 
-// Drives a device to its end, calling on_frame(frame, pose) for every pose.
+// Drives a device to its end, calling on_frame(frame, pose) for every pose
+// (an on_frame that returns bool stops the stream by returning false).
 // Returns the reason the stream ended: EndOfStream, a stop request, the
 // duration, or the device's loss (as an error).
 template <typename OnFrame>
@@ -310,7 +324,11 @@ Result<void> Pump(InputDevice& dev, const pb::Skeleton& skeleton, std::optional<
       mapped_generation = f.layout_generation;
     }
     if (!mapper->Apply(f.frame, &pose)) continue;
-    on_frame(f, pose);
+    if constexpr (std::is_same_v<decltype(on_frame(f, pose)), bool>) {
+      if (!on_frame(f, pose)) return {};  // the consumer is done
+    } else {
+      on_frame(f, pose);
+    }
   }
   return {};
 }
@@ -345,7 +363,7 @@ std::string FaultSummary(const DeviceStats& s) {
 int CmdReplay(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   OptionSpec spec{{"--skeleton", "--speed", "--faults", "--mapping", "--filter-min-cutoff",
                    "--filter-beta", "--filter-d-cutoff", "--desc", "--calibration", "--gestures",
-                   "--duration", "--surface-mm"},
+                   "--duration", "--surface-mm", "--touch", "--mix", "--owner", "--priority"},
                   {"--fast", "--jsonl", "--help", "--filter", "--no-filter", "--no-calibration", "--grab"},
                   1};
   // --gestures[=CONFIG]: a bare --gestures is the built-in mapping.
@@ -377,13 +395,20 @@ int CmdReplay(const std::vector<std::string>& argv, std::ostream& out, std::ostr
   if (IsTouchRecording(args->positional()[0])) {
     return ReplayTouch(args->positional()[0], *args, out, err);
   }
-  if (args->Has("--desc")) {
+  const bool mixing = args->Has("--touch");
+  if (args->Has("--desc") && !mixing) {
     err << "posebridge replay: --desc is for evemu touch recordings (.evemu, .events)\n";
     return kExitUsage;
   }
-  if (args->Has("--gestures")) {
+  if (args->Has("--gestures") && !mixing) {
     err << "posebridge replay: --gestures is for evemu touch recordings (.evemu, .events)\n";
     return kExitUsage;
+  }
+  for (const char* opt : {"--mix", "--owner", "--priority"}) {
+    if (args->Has(opt) && !mixing) {
+      err << "posebridge replay: " << opt << " is for mixing a touch recording in (--touch FILE)\n";
+      return kExitUsage;
+    }
   }
   auto stream = PickStream(*args, args->positional()[0], false);
   if (!stream) return Report(err, "replay", stream.error(), kExitUsage);
@@ -395,6 +420,17 @@ int CmdReplay(const std::vector<std::string>& argv, std::ostream& out, std::ostr
   if (!skel) return Report(err, "replay", skel.error());
   auto mapping = LoadMappingOption(*args, &*skel);
   if (!mapping) return Report(err, "replay", mapping.error());
+  std::unique_ptr<TouchMix> mix;
+  if (mixing) {
+    auto created = TouchMix::Create(*args->Get("--touch"), *args, *skel);
+    if (!created) {
+      const bool usage = created.error().code == ErrorCode::kInvalidArgument &&
+                         created.error().file.empty() &&
+                         created.error().message.rfind("--", 0) == 0;
+      return Report(err, "replay", created.error(), usage ? kExitUsage : kExitFailure);
+    }
+    mix = std::move(*created);
+  }
   SteadyClock clock;
   InstallStopHandler();
   auto dev = OpenDevice(stream->uri, clock,
@@ -405,13 +441,25 @@ int CmdReplay(const std::vector<std::string>& argv, std::ostream& out, std::ostr
   std::vector<Transform> models(static_cast<size_t>(skel->num_joints()));
   uint64_t poses = 0, presses = 0;
   double last_t = 0.0;
-  auto ended = Pump(**dev, *skel, std::nullopt, [&](const JointFrame& f, const Pose& pose) {
-    if (jsonl) WriteJsonLine(out, PoseLine(*skel, pose, f.t_s, static_cast<int64_t>(poses), models));
+  std::optional<Error> mix_error;
+  auto ended = Pump(**dev, *skel, std::nullopt, [&](const JointFrame& f, const Pose& puppet_pose) {
+    const Pose* pose = &puppet_pose;
+    if (mix) {
+      auto mixed = mix->Puppet(puppet_pose, f.t_s);
+      if (!mixed) {
+        mix_error = mixed.error();
+        return false;
+      }
+      pose = *mixed;
+    }
+    if (jsonl) WriteJsonLine(out, PoseLine(*skel, *pose, f.t_s, static_cast<int64_t>(poses), models));
     ++poses;
     if (f.buttons_pressed & puppet::kButtonCapture) ++presses;
     last_t = f.t_s;
+    return true;
   });
   out.flush();
+  if (mix_error) return Report(err, "replay", *mix_error);
   if (!ended) return Report(err, "replay", ended.error());
   if (!jsonl) {
     out << (*dev)->info().name << " (" << stream->uri << "): " << poses << " poses over "
@@ -420,7 +468,7 @@ int CmdReplay(const std::vector<std::string>& argv, std::ostream& out, std::ostr
         << ((*dev)->info().calibration.empty() ? ""
                                                : ", calibrated by " + (*dev)->info().calibration)
         << (dynamic_cast<const FilteredDevice*>(dev->get()) ? ", One Euro filter on" : "")
-        << '\n';
+        << (mix ? mix->Summary() : "") << '\n';
   }
   return kExitOk;
 }

@@ -1,4 +1,5 @@
 // `posebridge replay` of multitouch recordings (evemu files): touch frames.
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <optional>
@@ -10,6 +11,7 @@
 
 #include "cli/cli.h"
 #include "cli/common.h"
+#include "cli/touch_mix.h"
 #include "devices/evdev_touch_device.h"
 #include "devices/touch_gestures.h"
 #include "devices/tuio_listener.h"
@@ -494,6 +496,165 @@ int ReadEvdev(const std::string& uri, const Args& args, std::ostream& out, std::
     out << sink->Summary() << '\n';
   }
   return kExitOk;
+}
+
+namespace {
+
+// "a=b,c=d" -> pairs; an empty list is an error.
+Result<std::vector<std::pair<std::string, std::string>>> PairList(const std::string& option,
+                                                                  const std::string& text) {
+  std::vector<std::pair<std::string, std::string>> out;
+  std::istringstream in(text);
+  for (std::string item; std::getline(in, item, ',');) {
+    const size_t eq = item.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == item.size()) {
+      return Fail(ErrorCode::kInvalidArgument,
+                  option + " wants NAME=VALUE[,NAME=VALUE...] (got '" + item + "')");
+    }
+    out.emplace_back(item.substr(0, eq), item.substr(eq + 1));
+  }
+  if (out.empty()) return Fail(ErrorCode::kInvalidArgument, option + " is empty");
+  return out;
+}
+
+Result<std::string> MixSource(const std::string& option, const std::string& name) {
+  if (name != "puppet" && name != "touch") {
+    return Fail(ErrorCode::kInvalidArgument,
+                option + ": unknown source '" + name + "' (the sources are puppet and touch)");
+  }
+  return name;
+}
+
+}  // namespace
+
+Result<MixConfig> MixConfigFromArgs(const Args& args) {
+  MixConfig c;
+  const std::string rule = args.GetOr("--mix", "ownership");
+  auto parsed = ParseMixRule(rule);
+  if (!parsed) {
+    return Fail(ErrorCode::kInvalidArgument,
+                "--mix " + rule + ": unknown rule (ownership, last-writer or priority)");
+  }
+  c.rule = *parsed;
+  if (args.Has("--owner") && c.rule != MixRule::kOwnership) {
+    return Fail(ErrorCode::kInvalidArgument, "--owner is for --mix ownership");
+  }
+  if (args.Has("--priority") && c.rule != MixRule::kPriority) {
+    return Fail(ErrorCode::kInvalidArgument, "--priority is for --mix priority");
+  }
+  c.default_owner = "puppet";
+  if (c.rule == MixRule::kOwnership) {
+    if (auto owners = args.Get("--owner")) {
+      auto pairs = PairList("--owner", *owners);
+      if (!pairs) return Fail(pairs.error());
+      for (const auto& [region, source] : *pairs) {
+        auto s = MixSource("--owner", source);
+        if (!s) return Fail(s.error());
+        c.owners[region] = *s;
+      }
+    } else {
+      c.owners["l_arm"] = "touch";  // the fingers refine the hands
+      c.owners["r_arm"] = "touch";
+    }
+  }
+  if (auto priorities = args.Get("--priority")) {
+    auto pairs = PairList("--priority", *priorities);
+    if (!pairs) return Fail(pairs.error());
+    for (const auto& [source, value] : *pairs) {
+      auto s = MixSource("--priority", source);
+      if (!s) return Fail(s.error());
+      int v = 0;
+      auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), v);
+      if (ec != std::errc() || end != value.data() + value.size()) {
+        return Fail(ErrorCode::kInvalidArgument,
+                    "--priority " + source + "=" + value + ": not an integer");
+      }
+      c.priorities[*s] = v;
+    }
+  } else if (c.rule == MixRule::kPriority) {
+    c.priorities["touch"] = 1;  // fingers on a hand win while they are down
+  }
+  return c;
+}
+
+Result<std::unique_ptr<TouchMix>> TouchMix::Create(const std::string& path, const Args& args,
+                                                   const Skeleton& skeleton) {
+  auto rec = LoadEvemu(path);
+  if (!rec) return Fail(rec.error());
+  if (auto desc_path = args.Get("--desc")) {
+    auto desc = LoadEvemu(*desc_path);
+    if (!desc) return Fail(desc.error());
+    auto merged = MergeEvemu(std::move(*desc), std::move(*rec));
+    if (!merged) return Fail(merged.error().InFile(*desc_path));
+    rec = std::move(merged);
+  } else if (!rec->has_description) {
+    return Fail(ErrorCode::kInvalidArgument,
+                path + ": holds events only; give its description with --desc FILE.desc");
+  }
+  auto described = ThroughLibevdev(rec->device);
+  if (!described) return Fail(described.error().InFile(path));
+  auto config = MixConfigFromArgs(args);
+  if (!config) return Fail(config.error());
+  const std::string gestures_path = args.GetOr("--gestures", "");
+  auto gestures = gestures_path.empty() ? Result<TouchGestureConfig>(DefaultTouchGestureConfig())
+                                        : LoadTouchGestureConfig(gestures_path);
+  if (!gestures) return Fail(gestures.error());
+  auto mixer = PoseMixer::Create(skeleton, *config);
+  if (!mixer) return Fail(mixer.error());
+  auto mapper = TouchGestureMapper::Create(skeleton, std::move(*gestures));
+  if (!mapper) return Fail(mapper.error());
+  std::unique_ptr<TouchMix> mix(new TouchMix(skeleton, std::move(*mixer), std::move(*mapper),
+                                             MtFrameAssembler(*described)));
+  mix->path_ = path;
+  mix->rule_ = config->rule;
+  // Assemble every frame now; they are fed by time as the puppet plays.
+  for (const EvdevEvent& e : rec->events) {
+    if (auto f = mix->assembler_.Feed(e)) mix->frames_.push_back(std::move(*f));
+  }
+  const TouchAxes& axes = mix->assembler_.axes();
+  double w = 300.0, h = 200.0;
+  if (axes.has_mm() && axes.x.maximum > axes.x.minimum && axes.y.maximum > axes.y.minimum) {
+    w = (double(axes.x.maximum) - double(axes.x.minimum)) / axes.x.resolution;
+    h = (double(axes.y.maximum) - double(axes.y.minimum)) / axes.y.resolution;
+  }
+  mix->camera_ = GestureCamera(skeleton, Pose::Rest(skeleton), w, h);
+  return mix;
+}
+
+TouchMix::TouchMix(const Skeleton& skeleton, PoseMixer mixer, TouchGestureMapper mapper,
+                   MtFrameAssembler assembler)
+    : skeleton_(&skeleton),
+      mixer_(std::move(mixer)),
+      mapper_(std::move(mapper)),
+      assembler_(std::move(assembler)) {}
+
+Result<const Pose*> TouchMix::Puppet(const Pose& pose, double t_s) {
+  // The touch frames up to this puppet frame first, each on the pose as the
+  // mixer has it then.
+  while (next_ < frames_.size() &&
+         static_cast<double>(frames_[next_].time_us) / 1e6 <= t_s) {
+    const TouchFrame& f = frames_[next_++];
+    auto mapped = mapper_.Update(f, assembler_.axes(), mixer_.pose(), camera_);
+    if (!mapped) return Fail(mapped.error().InFile(path_));
+    events_ += static_cast<int64_t>(mapped->events.size());
+    auto offered = mixer_.OfferCommand("touch", mapped->command, static_cast<double>(f.time_us) / 1e6);
+    if (!offered) return Fail(offered.error());
+    ApplyCameraChange(mapped->command.camera, &camera_);
+  }
+  mixer_.OfferPose("puppet", pose, t_s);
+  return &mixer_.pose();
+}
+
+std::string TouchMix::Summary() const {
+  std::string s = "; touch (" + path_ + "): " + std::to_string(next_) + " of " +
+                  std::to_string(frames_.size()) + " frames used, " + std::to_string(events_) +
+                  " gesture events; mixed by " + std::string(MixRuleName(rule_)) + " (";
+  const auto& regions = mixer_.regions();
+  for (size_t k = 0; k < regions.size(); ++k) {
+    const std::string owner = mixer_.owner(regions[k]);
+    s += (k ? ", " : "") + regions[k] + ": " + (owner.empty() ? "nobody" : owner);
+  }
+  return s + ")";
 }
 
 }  // namespace pb::cli

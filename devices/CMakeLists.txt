@@ -11,6 +11,7 @@ add_library(pb_devices
   reconnecting_device.cc
   usb_hotplug.cc
   touch_gestures.cc
+  pose_mixer.cc
   tuio_listener.cc
   evdev_touch_device.cc
 )

@@ -233,5 +233,102 @@ TEST(CliTouch, GesturesDragAHandAndPrintEventsAndPoses) {
   EXPECT_EQ(example.out, r.out) << "the example is the built-in default";
 }
 
+std::vector<nlohmann::json> PoseLines(const std::string& out) {
+  std::vector<nlohmann::json> poses;
+  std::istringstream lines(out);
+  for (std::string line; std::getline(lines, line);) poses.push_back(nlohmann::json::parse(line));
+  return poses;
+}
+
+Pose PoseOf(const Skeleton& skel, const nlohmann::json& line) {
+  Pose pose = Pose::Rest(skel);
+  for (int j = 0; j < skel.num_joints(); ++j) {
+    const auto& q = line["joints"][skel.name(j)];
+    pose.local_rotations[static_cast<size_t>(j)] =
+        QuatFromWxyz(q[0].get<double>(), q[1].get<double>(), q[2].get<double>(), q[3].get<double>());
+  }
+  return pose;
+}
+
+double JointAngleBetween(const Skeleton& skel, const nlohmann::json& a, const nlohmann::json& b,
+                         const char* joint) {
+  const int j = *skel.FindJoint(joint);
+  return AngleBetween(PoseOf(skel, a).local_rotations[static_cast<size_t>(j)],
+                      PoseOf(skel, b).local_rotations[static_cast<size_t>(j)]);
+}
+
+TEST(CliTouch, ATouchRecordingMixesIntoAPuppetReplay) {
+  const Skeleton skel = DefaultHumanoid();
+  const Pose rest = Pose::Rest(skel);
+  const Camera cam = GestureCamera(skel, rest, 400.0, 250.0);
+  auto hand = cam.Project(EffectorPosition(skel, *skel.FindChain("l_arm"), rest));
+  ASSERT_TRUE(hand);
+  const std::string touch = WriteFixture("mix.evemu", GestureRecording(hand->x_mm, hand->y_mm));
+  const std::string puppet = testing::SourcePath("examples/virtual-puppet-wave.hid");
+  const RunResult alone = RunCli({"replay", puppet, "--fast", "--jsonl"});
+  ASSERT_EQ(alone.code, 0) << alone.err;
+  const RunResult mixed = RunCli({"replay", puppet, "--fast", "--jsonl", "--touch", touch});
+  ASSERT_EQ(mixed.code, 0) << mixed.err;
+  const auto a = PoseLines(alone.out);
+  const auto m = PoseLines(mixed.out);
+  ASSERT_EQ(a.size(), m.size());
+  ASSERT_GT(m.size(), 50u);
+  const auto& a_last = a.back();
+  const auto& m_last = m.back();
+  // By default the arms follow the touch and the rest the puppet: the
+  // puppet's body is kept exactly...
+  for (const char* joint : {"waist", "chest", "neck", "head", "l_hip", "r_knee"}) {
+    EXPECT_LT(JointAngleBetween(skel, a_last, m_last, joint), 1e-12) << joint;
+  }
+  // ... the left hand went where the finger dragged it (20 mm up the
+  // screen), on the puppet's body ...
+  auto now = cam.Project(EffectorPosition(skel, *skel.FindChain("l_arm"), PoseOf(skel, m_last)));
+  ASSERT_TRUE(now);
+  EXPECT_NEAR(now->x_mm, hand->x_mm, 0.5);
+  EXPECT_NEAR(now->y_mm, hand->y_mm - 20.0, 0.5);
+  // ... and the right arm, the touch's but never touched, stays at rest
+  // although the puppet moves it.
+  double puppet_moved = 0.0;
+  for (const auto& line : a) {
+    puppet_moved = std::max(puppet_moved, JointAngleBetween(skel, line, a.front(), "r_shoulder") +
+                                              JointAngleBetween(skel, line, a.front(), "l_shoulder"));
+  }
+  ASSERT_GT(puppet_moved, 0.1) << "the wave moves an arm";
+  EXPECT_LT(AngleBetween(PoseOf(skel, m_last).local_rotations[static_cast<size_t>(
+                             *skel.FindJoint("r_shoulder"))],
+                         Quat::Identity()),
+            1e-12);
+
+  // Last writer: the puppet's moving arms are its own again...
+  const RunResult last = RunCli({"replay", puppet, "--fast", "--jsonl", "--touch", touch, "--mix",
+                                 "last-writer"});
+  ASSERT_EQ(last.code, 0) << last.err;
+  const auto l = PoseLines(last.out);
+  ASSERT_EQ(l.size(), a.size());
+  EXPECT_LT(JointAngleBetween(skel, a.back(), l.back(), "r_shoulder"), 1e-12);
+
+  // The summary says who holds what; bad rules are usage errors.
+  const RunResult sum = RunCli({"replay", puppet, "--fast", "--touch", touch});
+  ASSERT_EQ(sum.code, 0) << sum.err;
+  EXPECT_NE(sum.out.find("mixed by ownership (body: puppet, l_arm: touch, r_arm: touch, l_leg: "
+                         "puppet, r_leg: puppet)"),
+            std::string::npos)
+      << sum.out;
+  RunResult bad = RunCli({"replay", puppet, "--fast", "--touch", touch, "--mix", "loudest"});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("--mix loudest: unknown rule (ownership, last-writer or priority)"),
+            std::string::npos)
+      << bad.err;
+  bad = RunCli({"replay", puppet, "--fast", "--touch", touch, "--owner", "l_arm=mouse"});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("unknown source 'mouse'"), std::string::npos) << bad.err;
+  bad = RunCli({"replay", puppet, "--fast", "--touch", touch, "--owner", "tail=touch"});
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("'tail', which is not a region"), std::string::npos) << bad.err;
+  bad = RunCli({"replay", puppet, "--fast", "--mix", "priority"});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("--mix is for mixing a touch recording in"), std::string::npos) << bad.err;
+}
+
 }  // namespace
 }  // namespace pb

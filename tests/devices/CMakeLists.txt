@@ -8,3 +8,4 @@ pb_add_test(reconnecting_device_test SOURCES reconnecting_device_test.cc LIBS pb
 pb_add_test(touch_gestures_test SOURCES touch_gestures_test.cc LIBS pb_devices)
 pb_add_test(tuio_listener_test SOURCES tuio_listener_test.cc LIBS pb_devices PkgConfig::LIBLO)
 pb_add_test(evdev_touch_device_test SOURCES evdev_touch_device_test.cc LIBS pb_devices PkgConfig::LIBEVDEV)
+pb_add_test(pose_mixer_test SOURCES pose_mixer_test.cc LIBS pb_devices)
