@@ -33,6 +33,8 @@ bool IsTouchRecording(const std::string& path);
 int ReplayTouch(const std::string& path, const Args& args, std::ostream& out, std::ostream& err);
 // `posebridge replay evdev:/dev/input/eventN`: a live touchscreen.
 int ReadEvdev(const std::string& uri, const Args& args, std::ostream& out, std::ostream& err);
+// `posebridge record --device evdev:/dev/input/eventN -o F.evemu`.
+int RecordEvdev(const std::string& uri, const Args& args, std::ostream& out, std::ostream& err);
 // `posebridge replay tuio:...`: listens to a TUIO source (devices/tuio_listener.h).
 int ListenTuio(const std::string& uri, const Args& args, std::ostream& out, std::ostream& err);
 

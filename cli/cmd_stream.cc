@@ -122,6 +122,7 @@ carries "resynced":true.
 )";
 
 constexpr const char* kRecordHelp = R"(usage: posebridge record --device URI -o FILE.hid [--duration S]
+       posebridge record --device evdev:/dev/input/eventN -o FILE.evemu [--duration S]
 
 Writes every raw report of a device, with its report descriptor, to a
 hid-recorder file that hid-tools' hid-replay also reads. Recording a replay
@@ -129,6 +130,12 @@ or the simulator copies its reports as fast as possible; recording hardware
 runs until --duration seconds have passed or Ctrl-C. A board that is not a
 posebridge puppet needs --mapping FILE to be opened; its reports are
 recorded raw, unmapped and unfiltered.
+
+A touchscreen (evdev:/dev/input/eventN) is recorded as an evemu 1.3 file
+(docs/formats/evemu.md) that evemu-play and 'posebridge replay' read: its
+description, then its events. After a SYN_DROPPED the file holds the
+resync events libevdev computed, not the drop, so the replay gives the
+same contacts. What was recorded is saved even when the device goes away.
 )";
 
 constexpr const char* kCaptureHelp = R"(usage: posebridge capture [--device URI | --replay FILE] -o OUT.anvil
@@ -485,6 +492,7 @@ int CmdRecord(const std::vector<std::string>& argv, std::ostream& out, std::ostr
     err << "posebridge record: needs --device URI and -o FILE (see: posebridge record --help)\n";
     return kExitUsage;
   }
+  if (IsEvdevUri(*args->Get("--device"))) return RecordEvdev(*args->Get("--device"), *args, out, err);
   auto duration = args->GetDouble("--duration");
   if (!duration) return Report(err, "record", duration.error(), kExitUsage);
   auto stream = PickStream(*args, *args->Get("--device"), true);

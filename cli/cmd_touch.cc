@@ -657,4 +657,63 @@ std::string TouchMix::Summary() const {
   return s + ")";
 }
 
+int RecordEvdev(const std::string& uri, const Args& args, std::ostream& out, std::ostream& err) {
+  if (args.Has("--mapping")) {
+    err << "posebridge record: --mapping is for HID boards, not touch devices (" << uri << ")\n";
+    return kExitUsage;
+  }
+  auto path = ParseEvdevUri(uri);
+  if (!path) {
+    err << "posebridge record: " << path.error().message << '\n';
+    return kExitUsage;
+  }
+  auto duration = args.GetDouble("--duration");
+  if (!duration) {
+    err << "posebridge record: " << duration.error().message << '\n';
+    return kExitUsage;
+  }
+  auto device = EvdevTouchDevice::Open(*path, false);
+  if (!device) {
+    err << "posebridge record: " << device.error().ToString() << '\n';
+    return kExitFailure;
+  }
+  EvdevTouchDevice& d = **device;
+  EvemuRecording rec;
+  rec.format_version = "1.3";
+  rec.has_description = true;
+  rec.device = d.info();
+  d.SetEventTap([&](const EvdevEvent& e) { rec.events.push_back(e); });
+  if (!duration->has_value()) err << "posebridge record: recording until Ctrl-C\n";
+  InstallStopHandler();
+  const auto end = duration->has_value()
+                       ? std::chrono::steady_clock::now() +
+                             std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                 std::chrono::duration<double>(**duration))
+                       : std::chrono::steady_clock::time_point::max();
+  std::optional<Error> lost;
+  while (!StopRequested() && std::chrono::steady_clock::now() < end) {
+    auto frames = d.Poll(std::chrono::milliseconds(50));
+    if (!frames) {
+      lost = frames.error();
+      break;  // keep what was recorded
+    }
+  }
+  const std::string out_path = *args.Get("-o");
+  if (auto dir = EnsureParentDir(out_path); !dir) {
+    err << "posebridge record: " << dir.error().ToString() << '\n';
+    return kExitFailure;
+  }
+  if (auto saved = SaveEvemu(out_path, rec); !saved) {
+    err << "posebridge record: " << saved.error().ToString() << '\n';
+    return kExitFailure;
+  }
+  out << "wrote " << out_path << " (" << rec.events.size() << " events, "
+      << d.assembler().stats().frames << " frames)\n";
+  if (lost) {
+    err << "posebridge record: " << lost->ToString() << '\n';
+    return kExitFailure;
+  }
+  return kExitOk;
+}
+
 }  // namespace pb::cli

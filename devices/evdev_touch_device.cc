@@ -157,11 +157,12 @@ Result<std::string> ParseEvdevUri(std::string_view uri) {
 
 Result<void> ReadEvdevEvents(EvdevEventSource& source, MtFrameAssembler& assembler,
                              std::optional<int64_t>* first_us, std::vector<TouchFrame>* frames,
-                             EvdevReadStats* stats) {
+                             EvdevReadStats* stats, const EvdevEventTap& tap) {
   const auto feed = [&](const RawInputEvent& raw) {
     if (!first_us->has_value()) *first_us = raw.time_us;
     EvdevEvent e{raw.time_us - **first_us, raw.type, raw.code, raw.value};
     ++stats->events;
+    if (tap) tap(e);
     if (auto f = assembler.Feed(e)) frames->push_back(std::move(*f));
   };
   for (;;) {
@@ -252,7 +253,7 @@ Result<std::vector<TouchFrame>> EvdevTouchDevice::Poll(std::chrono::milliseconds
     }
   }
   LibevdevSource source(dev_.get());
-  auto read = ReadEvdevEvents(source, assembler_, &first_us_, &frames, &stats_);
+  auto read = ReadEvdevEvents(source, assembler_, &first_us_, &frames, &stats_, tap_);
   if (!read) {
     Error e = read.error();
     e.message = path_ + ": " + e.message;

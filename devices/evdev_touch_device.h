@@ -26,6 +26,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -80,12 +81,18 @@ struct EvdevReadStats {
   int64_t sync_events = 0;   // events the sync mode gave
 };
 
-// Reads every event `source` has now, feeding `assembler`, and appends the
-// frames made. Times are made relative to `*first_us` (set on the first
-// event). kIo on a read error, kDisconnected when the device went away.
+// Called with every event the assembler is fed, with its relative time:
+// what `posebridge record` writes. The SYN_DROPPED itself is not passed on,
+// the resync events are, so a recording replays to the same contacts.
+using EvdevEventTap = std::function<void(const EvdevEvent&)>;
+
+// Reads every event `source` has now, feeding `assembler` (and `tap`, when
+// set), and appends the frames made. Times are made relative to `*first_us`
+// (set on the first event). kIo on a read error, kDisconnected when the
+// device went away.
 Result<void> ReadEvdevEvents(EvdevEventSource& source, MtFrameAssembler& assembler,
                              std::optional<int64_t>* first_us, std::vector<TouchFrame>* frames,
-                             EvdevReadStats* stats);
+                             EvdevReadStats* stats, const EvdevEventTap& tap = {});
 
 class EvdevTouchDevice {
  public:
@@ -106,6 +113,9 @@ class EvdevTouchDevice {
   // Waits up to `timeout` for input, then reads all of it.
   Result<std::vector<TouchFrame>> Poll(std::chrono::milliseconds timeout);
 
+  // Every event read from now on (see EvdevEventTap).
+  void SetEventTap(EvdevEventTap tap) { tap_ = std::move(tap); }
+
  private:
   EvdevTouchDevice(std::string path, int fd, UniqueLibevdev dev, EvdevDeviceInfo info);
 
@@ -116,6 +126,7 @@ class EvdevTouchDevice {
   MtFrameAssembler assembler_;
   std::optional<int64_t> first_us_;
   EvdevReadStats stats_;
+  EvdevEventTap tap_;
 };
 
 // The event nodes under `dir` (normally /dev/input) that are multitouch

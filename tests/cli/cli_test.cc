@@ -355,6 +355,8 @@ TEST(CliErrors, BadInputGetsOneClearLineAndANonZeroExit) {
       {{"replay", "evdev:/dev/null"}, 1, "/dev/null: not an evdev input device"},
       {{"replay", "evdev:/dev/input/event0", "--fast"}, 2, "--fast is not for a live touch device"},
       {{"replay", kExample, "--grab"}, 2, "are for live touch input"},
+      {{"record", "--device", "evdev:/dev/null", "-o", "/tmp/pb-never.evemu", "--duration", "1"}, 1,
+       "/dev/null: not an evdev input device"},
       {{"sample", testing::SourcePath("examples/gestures.anvil"), "--track", "gesture",
         "--element", "7", "--jsonl"}, 1, "gestures.anvil"},
       {{"sample", testing::SourcePath("examples/gestures.anvil"), "--track", "gesture",

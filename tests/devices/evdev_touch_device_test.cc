@@ -173,6 +173,37 @@ TEST(ReadEvdevEvents, ResyncsThroughSyncModeWithoutGhostsOrLostLifts) {
   EXPECT_EQ(assembler.stats().syn_dropped, 1);
   EXPECT_EQ(assembler.stats().events_dropped, 0);
 
+  // 2b. What `record` writes (the tap) replays to the same contacts.
+  {
+    ScriptedSource again;
+    again.normal = {S{0, Ev(0, EV_ABS, ABS_MT_TRACKING_ID, 10)},
+                    S{0, Ev(0, EV_ABS, ABS_MT_POSITION_X, 100)},
+                    S{0, Ev(0, EV_ABS, ABS_MT_POSITION_Y, 100)}, S{0, Ev(0, EV_SYN, SYN_REPORT, 0)},
+                    S{LIBEVDEV_READ_STATUS_SYNC, Ev(8000, EV_SYN, SYN_DROPPED, 0)}};
+    again.sync = {S{1, Ev(9000, EV_ABS, ABS_MT_SLOT, 0)}, S{1, Ev(9000, EV_ABS, ABS_MT_TRACKING_ID, -1)},
+                  S{1, Ev(9000, EV_ABS, ABS_MT_SLOT, 1)}, S{1, Ev(9000, EV_ABS, ABS_MT_TRACKING_ID, 11)},
+                  S{1, Ev(9000, EV_ABS, ABS_MT_POSITION_X, 300)},
+                  S{1, Ev(9000, EV_ABS, ABS_MT_POSITION_Y, 200)}, S{1, Ev(9000, EV_SYN, SYN_REPORT, 0)}};
+    MtFrameAssembler live(info);
+    std::optional<int64_t> t0;
+    std::vector<TouchFrame> live_frames;
+    EvdevReadStats s2;
+    std::vector<EvdevEvent> recorded;
+    ASSERT_TRUE(ReadEvdevEvents(again, live, &t0, &live_frames, &s2,
+                                [&](const EvdevEvent& e) { recorded.push_back(e); }));
+    EXPECT_EQ(recorded.size(), 11u);  // the SYN_DROPPED is not recorded
+    MtFrameAssembler replay(info);
+    std::vector<TouchFrame> replayed;
+    for (const EvdevEvent& e : recorded) {
+      if (auto f = replay.Feed(e)) replayed.push_back(*f);
+    }
+    ASSERT_EQ(replayed.size(), live_frames.size());
+    for (size_t k = 0; k < replayed.size(); ++k) {
+      EXPECT_EQ(replayed[k].contacts, live_frames[k].contacts) << "frame " << k;
+      EXPECT_EQ(replayed[k].ended, live_frames[k].ended) << "frame " << k;
+    }
+  }
+
   // Feeding libevdev's SYN_DROPPED to the assembler as if it were the raw
   // kernel stream would discard the sync events: the lifted finger would
   // stay down as a ghost. This is why the backend resyncs itself.
