@@ -442,12 +442,19 @@ Result<GestureOutput> TouchGestureMapper::Update(std::span<const TouchPoint> tou
     }
   }
 
-  // 2. Update every gesture with the fingers' new positions.
+  // 2. Update every gesture with the fingers' new positions. A hand's
+  // finger lifted in this frame has none (it keeps its last one until step
+  // 3), so it moves nothing: paired with its partner's new position it
+  // would make a pinch or a turn that no finger made (real panels move the
+  // other finger in the frame one lifts), and the hand would keep it.
+  const auto lifted_now = [&](int64_t id) {
+    return std::find(lifted.begin(), lifted.end(), id) != lifted.end();
+  };
   for (Hand& hand : hands_) {
     hand.pinch_new = hand.rotate_new = false;
     const Finger* a = FindFinger(hand.a);
-    const Finger* b = hand.b ? FindFinger(*hand.b) : nullptr;
-    if (a == nullptr) continue;
+    const Finger* b = hand.b && !lifted_now(*hand.b) ? FindFinger(*hand.b) : nullptr;
+    if (a == nullptr || lifted_now(hand.a)) continue;
     const BoundHandle& h = handles_[static_cast<size_t>(hand.handle)];
     if (b != nullptr) {
       const double vx = b->x_mm - a->x_mm, vy = b->y_mm - a->y_mm;

@@ -350,6 +350,49 @@ TEST(TouchGestures, TwoFingersRotatingRollTheWristAboutTheForearm) {
   EXPECT_LE(AngleBetween(rolled, s.ModelRotation("l_wrist")), 1e-6);
 }
 
+// Real panels move the other finger in the frame one finger lifts (the
+// Wacom ISDv4 recording of touch_recordings_test.cc does): the lifted
+// finger has no new position, so that frame makes no pinch or turn, and the
+// gestures end with the values they had.
+TEST(TouchGestures, AFingerLiftingWhileItsPartnerMovesAddsNoPinchOrTurn) {
+  // The first finger lifts while the second closes in on where it was.
+  Session s;
+  const Pt a = s.OnScreen(s.Effector("l_arm"));
+  const double depth0 = s.Depth(s.Effector("l_arm"));
+  const Pt b{a.x + 30.0, a.y - 20.0};
+  s.Frame({Touch(1, a)});
+  s.Frame({Touch(1, a), Touch(2, b)});
+  s.Frame({Touch(1, a), Touch(2, Pt{b.x + 1.0, b.y})});  // below both thresholds
+  s.Frame({Touch(2, Pt{b.x - 12.0, b.y + 8.0})});       // 1 lifts, 2 moves 14 mm
+  EXPECT_TRUE(s.Events(GestureKind::kHandPinch).empty()) << "no pinch, not even an end";
+  EXPECT_TRUE(s.Events(GestureKind::kHandRotate).empty());
+  EXPECT_NEAR(s.Depth(s.Effector("l_arm")), depth0, 1e-6) << "the hand keeps its depth";
+  // The second finger drags on from there.
+  const Pt held = s.OnScreen(s.Effector("l_arm"));
+  s.Frame({Touch(2, Pt{b.x - 7.0, b.y + 8.0})});
+  EXPECT_LT(Dist(s.OnScreen(s.Effector("l_arm")), Pt{held.x + 5.0, held.y}), 0.5);
+
+  // A rotation: the second finger lifts while the first moves toward it.
+  Session r;
+  const Pt ra = r.OnScreen(r.Effector("l_arm"));
+  auto b_at = [&](double deg) {
+    return Pt{ra.x + 35.0 * std::cos(deg * kDeg), ra.y - 35.0 * std::sin(deg * kDeg)};
+  };
+  r.Frame({Touch(1, ra)});
+  r.Frame({Touch(1, ra), Touch(2, b_at(0.0))});
+  for (int deg = 5; deg <= 20; deg += 5) r.Frame({Touch(1, ra), Touch(2, b_at(deg))});
+  const double depth1 = r.Depth(r.Effector("l_arm"));
+  const Pt moved{ra.x + 10.0, ra.y - 8.0};
+  r.Frame({Touch(1, moved)});  // 2 lifts, 1 moves 13 mm
+  const auto rotations = r.Events(GestureKind::kHandRotate);
+  ASSERT_GE(rotations.size(), 2u);
+  EXPECT_EQ(rotations.back().phase, GesturePhase::kEnded);
+  EXPECT_NEAR(rotations.back().value, 20.0, 1e-9) << "ends at the last turn the fingers made";
+  EXPECT_TRUE(r.Events(GestureKind::kHandPinch).empty());
+  EXPECT_NEAR(r.Depth(r.Effector("l_arm")), depth1, 1e-6);
+  EXPECT_LT(Dist(r.OnScreen(r.Effector("l_arm")), moved), 0.5) << "the first finger drags on";
+}
+
 TEST(TouchGestures, AFingerOnTheElbowDragsTheSwivel) {
   Session s;
   const Vec3 hand_pos = s.Effector("l_arm");
