@@ -5,9 +5,12 @@
 #   pb_puppet_bench      the tangible-puppet input path (issue #5): a 20-joint
 #                        puppet's reports through decode, calibration, One Euro
 #                        filter and FK, per frame; replay throughput
+#   pb_touch_bench       the multitouch input path: a scripted two-handed
+#                        session's evdev events through the frame assembler,
+#                        the gesture mapper and IK, per touch frame; frames/s
 #   pb_kinematics_bench  our IK solvers beside Orocos KDL on one 7-DOF arm,
 #                        and the key-pose interpolators over a 60 fps hour
-# Both need libbenchmark-dev; pb_kinematics_bench also needs
+# All need libbenchmark-dev; pb_kinematics_bench also needs
 # liborocos-kdl-dev (scripts/install-deps.sh --bench installs both).
 
 find_package(benchmark QUIET)
@@ -22,6 +25,12 @@ target_link_libraries(pb_puppet_bench PRIVATE pb_simulators pb_devices pb_core
 target_compile_definitions(pb_puppet_bench PRIVATE
   PB_BENCH_BUILD_INFO="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}, ${CMAKE_BUILD_TYPE}")
 pb_target_defaults(pb_puppet_bench)
+
+add_executable(pb_touch_bench touch_bench.cc)
+target_link_libraries(pb_touch_bench PRIVATE pb_devices pb_core benchmark::benchmark)
+target_compile_definitions(pb_touch_bench PRIVATE
+  PB_BENCH_BUILD_INFO="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}, ${CMAKE_BUILD_TYPE}")
+pb_target_defaults(pb_touch_bench)
 
 find_package(orocos_kdl QUIET)
 if(NOT orocos_kdl_FOUND)
