@@ -32,7 +32,7 @@ constexpr const char* kReplayHelp = R"(usage: posebridge replay FILE|URI [--skel
                          [--gestures[=CONFIG.json] [--skeleton S]]
        posebridge replay tuio:[udp://HOST:PORT] [--duration S] [--surface-mm W,H] [--jsonl]
                          [--gestures[=CONFIG.json] [--skeleton S]]
-       posebridge replay PUPPET.hid --touch TOUCH.evemu [--mix ownership|last-writer|priority]
+       posebridge replay PUPPET|URI --touch TOUCH.evemu|tuio:...|evdev:... [--mix ownership|last-writer|priority]
                          [--owner REGION=SOURCE,...] [--priority SOURCE=N,...] [--jsonl]
        posebridge replay evdev:/dev/input/eventN [--grab] [--duration S] [--jsonl]
                          [--gestures[=CONFIG.json] [--skeleton S]]
@@ -106,7 +106,9 @@ about on stderr and counted in the summary; listening goes on.
 
 Several sources at once (docs/devices/several-sources.md): --touch
 TOUCH.evemu [--desc D.desc] [--gestures=CONFIG] mixes a touch recording's
-gestures into a puppet replay, frame by frame by time (both start at 0).
+gestures into a puppet replay, frame by frame by time (both start at 0);
+--touch tuio:... [--surface-mm W,H] or evdev:... [--grab] mixes a live
+touch source into a live puppet or a paced replay, as its frames arrive.
 --mix ownership (default: the arms follow the touch, the rest the puppet;
 --owner l_arm=touch,body=puppet,... sets it), --mix last-writer (a region
 follows whoever last moved it; a still puppet takes nothing back), or --mix
@@ -394,7 +396,8 @@ int CmdReplay(const std::vector<std::string>& argv, std::ostream& out, std::ostr
   if (IsEvdevUri(args->positional()[0])) {
     return ReadEvdev(args->positional()[0], *args, out, err);
   }
-  if (args->Has("--duration") || args->Has("--surface-mm") || args->Has("--grab")) {
+  if (args->Has("--duration") ||
+      ((args->Has("--surface-mm") || args->Has("--grab")) && !args->Has("--touch"))) {
     err << "posebridge replay: --duration, --surface-mm and --grab are for live touch input "
            "(tuio:..., evdev:...)\n";
     return kExitUsage;

@@ -1,5 +1,6 @@
 // `posebridge replay` of multitouch recordings (evemu files): touch frames.
 #include <charconv>
+#include <initializer_list>
 #include <chrono>
 #include <cmath>
 #include <optional>
@@ -327,19 +328,67 @@ class NetworkComplaints {
 
 }  // namespace
 
-int ListenTuio(const std::string& uri, const Args& args, std::ostream& out, std::ostream& err) {
-  for (const char* opt : {"--faults", "--mapping", "--filter", "--no-filter", "--filter-min-cutoff",
-                          "--filter-beta", "--filter-d-cutoff", "--desc", "--speed", "--fast",
-                          "--calibration", "--no-calibration"}) {
+namespace {
+
+// The options a live touch source takes: refuses the puppet and recording
+// ones (and `also_refused`), and reads --duration. nullopt inside: until
+// Ctrl-C. Writes the usage error itself and returns nullopt outside.
+std::optional<std::optional<double>> LiveOptions(const Args& args, const std::string& uri,
+                                                 std::initializer_list<const char*> also_refused,
+                                                 std::ostream& err) {
+  std::vector<const char*> refused = {"--faults", "--mapping", "--filter", "--no-filter",
+                                      "--filter-min-cutoff", "--filter-beta", "--filter-d-cutoff",
+                                      "--desc", "--speed", "--fast", "--calibration",
+                                      "--no-calibration", "--touch", "--mix", "--owner",
+                                      "--priority"};
+  refused.insert(refused.end(), also_refused.begin(), also_refused.end());
+  for (const char* opt : refused) {
     if (args.Has(opt)) {
-      err << "posebridge replay: " << opt << " is not for a live TUIO source (" << uri << ")\n";
-      return kExitUsage;
+      err << "posebridge replay: " << opt << " is not for a live touch source (" << uri << ")\n";
+      return std::nullopt;
     }
   }
   if (args.Has("--skeleton") && !args.Has("--gestures")) {
-    err << "posebridge replay: --skeleton is for puppets, or for TUIO with --gestures\n";
-    return kExitUsage;
+    err << "posebridge replay: --skeleton is for puppets, or for touch with --gestures\n";
+    return std::nullopt;
   }
+  auto duration = args.GetDouble("--duration");
+  if (!duration) {
+    err << "posebridge replay: " << duration.error().message << '\n';
+    return std::nullopt;
+  }
+  if (duration->has_value() && !(**duration > 0.0)) {
+    err << "posebridge replay: --duration must be > 0\n";
+    return std::nullopt;
+  }
+  return *duration;
+}
+
+// Reads a live source until `duration` has passed or Ctrl-C: `poll(wait)`
+// handles what arrived within `wait` and returns false (having said why on
+// `err`) to stop with a failure.
+template <typename Poll>
+bool RunLive(std::optional<double> duration, Poll&& poll) {
+  InstallStopHandler();
+  const auto end = duration ? std::chrono::steady_clock::now() +
+                                  std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                      std::chrono::duration<double>(*duration))
+                            : std::chrono::steady_clock::time_point::max();
+  while (!StopRequested()) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= end) break;
+    const auto wait =
+        std::min<std::chrono::steady_clock::duration>(end - now, std::chrono::milliseconds(100));
+    if (!poll(std::chrono::ceil<std::chrono::milliseconds>(wait))) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+int ListenTuio(const std::string& uri, const Args& args, std::ostream& out, std::ostream& err) {
+  auto duration = LiveOptions(args, uri, {"--grab"}, err);
+  if (!duration) return kExitUsage;
   auto endpoint = ParseTuioUri(uri);
   if (!endpoint) {
     err << "posebridge replay: " << endpoint.error().ToString() << '\n';
@@ -348,15 +397,6 @@ int ListenTuio(const std::string& uri, const Args& args, std::ostream& out, std:
   auto surface = SurfaceOption(args);
   if (!surface) {
     err << "posebridge replay: " << surface.error().message << '\n';
-    return kExitUsage;
-  }
-  auto duration = args.GetDouble("--duration");
-  if (!duration) {
-    err << "posebridge replay: " << duration.error().message << '\n';
-    return kExitUsage;
-  }
-  if (duration->has_value() && !(**duration > 0.0)) {
-    err << "posebridge replay: --duration must be > 0\n";
     return kExitUsage;
   }
   auto listener = TuioListener::Open(*endpoint, *surface);
@@ -372,38 +412,30 @@ int ListenTuio(const std::string& uri, const Args& args, std::ostream& out, std:
   }
   err << "posebridge replay: listening for TUIO on " << l.address()
       << (duration->has_value() ? "" : "; Ctrl-C stops") << '\n';
-  InstallStopHandler();
-  const auto start = std::chrono::steady_clock::now();
-  const auto end = duration->has_value()
-                       ? start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                     std::chrono::duration<double>(**duration))
-                       : std::chrono::steady_clock::time_point::max();
   NetworkComplaints complaints;
   double last_t = 0.0;
-  while (!StopRequested()) {
-    const auto now = std::chrono::steady_clock::now();
-    if (now >= end) break;
-    const auto wait = std::min<std::chrono::steady_clock::duration>(
-        end - now, std::chrono::milliseconds(100));
-    auto frames = l.Poll(std::chrono::ceil<std::chrono::milliseconds>(wait));
+  const bool ok = RunLive(*duration, [&](std::chrono::milliseconds wait) {
+    auto frames = l.Poll(wait);
     if (!frames) {
       err << "posebridge replay: " << frames.error().ToString() << '\n';
-      return kExitFailure;
+      return false;
     }
     complaints.Check("packets", l.stats().bad_packets, l.stats().last_error, err);
-    complaints.Check("messages", l.decoder().stats().bad_messages,
-                     l.decoder().stats().last_error, err);
+    complaints.Check("messages", l.decoder().stats().bad_messages, l.decoder().stats().last_error,
+                     err);
     for (const TuioFrame& f : *frames) {
       last_t = static_cast<double>(f.frame.time_us) / 1e6;
       auto done = sink->Frame(f.frame, l.decoder().axes(), out, &f.source, true);
       if (!done) {
         err << "posebridge replay: TUIO " << f.source << ": frame " << f.frame.index << ": "
             << done.error().ToString() << '\n';
-        return kExitFailure;
+        return false;
       }
     }
     out.flush();
-  }
+    return true;
+  });
+  if (!ok) return kExitFailure;
   if (!args.Has("--jsonl")) {
     const TuioStats& s = l.decoder().stats();
     const std::vector<std::string> sources = l.decoder().sources();
@@ -422,30 +454,11 @@ int ListenTuio(const std::string& uri, const Args& args, std::ostream& out, std:
 }
 
 int ReadEvdev(const std::string& uri, const Args& args, std::ostream& out, std::ostream& err) {
-  for (const char* opt : {"--faults", "--mapping", "--filter", "--no-filter", "--filter-min-cutoff",
-                          "--filter-beta", "--filter-d-cutoff", "--desc", "--speed", "--fast",
-                          "--calibration", "--no-calibration", "--surface-mm"}) {
-    if (args.Has(opt)) {
-      err << "posebridge replay: " << opt << " is not for a live touch device (" << uri << ")\n";
-      return kExitUsage;
-    }
-  }
-  if (args.Has("--skeleton") && !args.Has("--gestures")) {
-    err << "posebridge replay: --skeleton is for puppets, or for touch with --gestures\n";
-    return kExitUsage;
-  }
+  auto duration = LiveOptions(args, uri, {"--surface-mm"}, err);
+  if (!duration) return kExitUsage;
   auto path = ParseEvdevUri(uri);
   if (!path) {
     err << "posebridge replay: " << path.error().message << '\n';
-    return kExitUsage;
-  }
-  auto duration = args.GetDouble("--duration");
-  if (!duration) {
-    err << "posebridge replay: " << duration.error().message << '\n';
-    return kExitUsage;
-  }
-  if (duration->has_value() && !(**duration > 0.0)) {
-    err << "posebridge replay: --duration must be > 0\n";
     return kExitUsage;
   }
   auto device = EvdevTouchDevice::Open(*path, args.Has("--grab"));
@@ -462,32 +475,24 @@ int ReadEvdev(const std::string& uri, const Args& args, std::ostream& out, std::
   }
   err << "posebridge replay: reading " << d.info().name << " (" << *path << ")"
       << (duration->has_value() ? "" : "; Ctrl-C stops") << '\n';
-  InstallStopHandler();
-  const auto start = std::chrono::steady_clock::now();
-  const auto end = duration->has_value()
-                       ? start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                     std::chrono::duration<double>(**duration))
-                       : std::chrono::steady_clock::time_point::max();
-  while (!StopRequested()) {
-    const auto now = std::chrono::steady_clock::now();
-    if (now >= end) break;
-    const auto wait =
-        std::min<std::chrono::steady_clock::duration>(end - now, std::chrono::milliseconds(100));
-    auto frames = d.Poll(std::chrono::ceil<std::chrono::milliseconds>(wait));
+  const bool ok = RunLive(*duration, [&](std::chrono::milliseconds wait) {
+    auto frames = d.Poll(wait);
     if (!frames) {
       err << "posebridge replay: " << frames.error().ToString() << '\n';
-      return kExitFailure;
+      return false;
     }
     for (const TouchFrame& f : *frames) {
       auto done = sink->Frame(f, axes, out);
       if (!done) {
         err << "posebridge replay: " << *path << ": frame " << f.index << ": "
             << done.error().ToString() << '\n';
-        return kExitFailure;
+        return false;
       }
     }
     out.flush();
-  }
+    return true;
+  });
+  if (!ok) return kExitFailure;
   if (!args.Has("--jsonl")) {
     const MtStats& s = d.assembler().stats();
     out << d.info().name << " (" << *path << "): " << s.frames << " frames, " << s.contacts
@@ -577,22 +582,8 @@ Result<MixConfig> MixConfigFromArgs(const Args& args) {
   return c;
 }
 
-Result<std::unique_ptr<TouchMix>> TouchMix::Create(const std::string& path, const Args& args,
+Result<std::unique_ptr<TouchMix>> TouchMix::Create(const std::string& source, const Args& args,
                                                    const Skeleton& skeleton) {
-  auto rec = LoadEvemu(path);
-  if (!rec) return Fail(rec.error());
-  if (auto desc_path = args.Get("--desc")) {
-    auto desc = LoadEvemu(*desc_path);
-    if (!desc) return Fail(desc.error());
-    auto merged = MergeEvemu(std::move(*desc), std::move(*rec));
-    if (!merged) return Fail(merged.error().InFile(*desc_path));
-    rec = std::move(merged);
-  } else if (!rec->has_description) {
-    return Fail(ErrorCode::kInvalidArgument,
-                path + ": holds events only; give its description with --desc FILE.desc");
-  }
-  auto described = ThroughLibevdev(rec->device);
-  if (!described) return Fail(described.error().InFile(path));
   auto config = MixConfigFromArgs(args);
   if (!config) return Fail(config.error());
   const std::string gestures_path = args.GetOr("--gestures", "");
@@ -603,15 +594,50 @@ Result<std::unique_ptr<TouchMix>> TouchMix::Create(const std::string& path, cons
   if (!mixer) return Fail(mixer.error());
   auto mapper = TouchGestureMapper::Create(skeleton, std::move(*gestures));
   if (!mapper) return Fail(mapper.error());
-  std::unique_ptr<TouchMix> mix(new TouchMix(skeleton, std::move(*mixer), std::move(*mapper),
-                                             MtFrameAssembler(*described)));
-  mix->path_ = path;
+  std::unique_ptr<TouchMix> mix(new TouchMix(std::move(*mixer), std::move(*mapper)));
+  mix->source_ = source;
   mix->rule_ = config->rule;
-  // Assemble every frame now; they are fed by time as the puppet plays.
-  for (const EvdevEvent& e : rec->events) {
-    if (auto f = mix->assembler_.Feed(e)) mix->frames_.push_back(std::move(*f));
+  if (IsTuioUri(source)) {
+    if (args.Has("--desc")) return Fail(ErrorCode::kInvalidArgument, "--desc is for recordings");
+    auto endpoint = ParseTuioUri(source);
+    if (!endpoint) return Fail(endpoint.error());
+    auto surface = SurfaceOption(args);
+    if (!surface) return Fail(surface.error());
+    auto listener = TuioListener::Open(*endpoint, *surface);
+    if (!listener) return Fail(listener.error());
+    mix->axes_ = (*listener)->decoder().axes();
+    mix->tuio_ = std::move(*listener);
+  } else if (IsEvdevUri(source)) {
+    if (args.Has("--desc")) return Fail(ErrorCode::kInvalidArgument, "--desc is for recordings");
+    auto path = ParseEvdevUri(source);
+    if (!path) return Fail(path.error());
+    auto device = EvdevTouchDevice::Open(*path, args.Has("--grab"));
+    if (!device) return Fail(device.error());
+    mix->axes_ = (*device)->assembler().axes();
+    mix->evdev_ = std::move(*device);
+  } else {
+    auto rec = LoadEvemu(source);
+    if (!rec) return Fail(rec.error());
+    if (auto desc_path = args.Get("--desc")) {
+      auto desc = LoadEvemu(*desc_path);
+      if (!desc) return Fail(desc.error());
+      auto merged = MergeEvemu(std::move(*desc), std::move(*rec));
+      if (!merged) return Fail(merged.error().InFile(*desc_path));
+      rec = std::move(merged);
+    } else if (!rec->has_description) {
+      return Fail(ErrorCode::kInvalidArgument,
+                  source + ": holds events only; give its description with --desc FILE.desc");
+    }
+    auto described = ThroughLibevdev(rec->device);
+    if (!described) return Fail(described.error().InFile(source));
+    // Assemble every frame now; they are fed by time as the puppet plays.
+    MtFrameAssembler assembler(*described);
+    for (const EvdevEvent& e : rec->events) {
+      if (auto f = assembler.Feed(e)) mix->frames_.push_back(std::move(*f));
+    }
+    mix->axes_ = assembler.axes();
   }
-  const TouchAxes& axes = mix->assembler_.axes();
+  const TouchAxes& axes = mix->axes_;
   double w = 300.0, h = 200.0;
   if (axes.has_mm() && axes.x.maximum > axes.x.minimum && axes.y.maximum > axes.y.minimum) {
     w = (double(axes.x.maximum) - double(axes.x.minimum)) / axes.x.resolution;
@@ -621,34 +647,58 @@ Result<std::unique_ptr<TouchMix>> TouchMix::Create(const std::string& path, cons
   return mix;
 }
 
-TouchMix::TouchMix(const Skeleton& skeleton, PoseMixer mixer, TouchGestureMapper mapper,
-                   MtFrameAssembler assembler)
-    : skeleton_(&skeleton),
-      mixer_(std::move(mixer)),
-      mapper_(std::move(mapper)),
-      assembler_(std::move(assembler)) {}
+TouchMix::TouchMix(PoseMixer mixer, TouchGestureMapper mapper)
+    : mixer_(std::move(mixer)), mapper_(std::move(mapper)) {}
+
+TouchMix::~TouchMix() = default;
+
+Result<void> TouchMix::FeedTouch(const TouchFrame& f, double t_s) {
+  auto mapped = mapper_.Update(f, axes_, mixer_.pose(), camera_);
+  if (!mapped) return Fail(mapped.error().InFile(source_));
+  events_ += static_cast<int64_t>(mapped->events.size());
+  ++used_;
+  auto offered = mixer_.OfferCommand("touch", mapped->command, t_s);
+  if (!offered) return Fail(offered.error());
+  ApplyCameraChange(mapped->command.camera, &camera_);
+  return {};
+}
 
 Result<const Pose*> TouchMix::Puppet(const Pose& pose, double t_s) {
   // The touch frames up to this puppet frame first, each on the pose as the
-  // mixer has it then.
+  // mixer has it then. A live source gives what has arrived by now.
+  if (tuio_ || evdev_) {
+    std::vector<TouchFrame> frames;
+    if (tuio_) {
+      auto got = tuio_->Poll(std::chrono::milliseconds(0));
+      if (!got) return Fail(got.error());
+      for (TuioFrame& f : *got) frames.push_back(std::move(f.frame));
+    } else {
+      auto got = evdev_->Poll(std::chrono::milliseconds(0));
+      if (!got) return Fail(got.error());
+      frames = std::move(*got);
+    }
+    for (const TouchFrame& f : frames) {
+      ++seen_;
+      if (auto fed = FeedTouch(f, t_s); !fed) return Fail(fed.error());
+    }
+  }
   while (next_ < frames_.size() &&
          static_cast<double>(frames_[next_].time_us) / 1e6 <= t_s) {
     const TouchFrame& f = frames_[next_++];
-    auto mapped = mapper_.Update(f, assembler_.axes(), mixer_.pose(), camera_);
-    if (!mapped) return Fail(mapped.error().InFile(path_));
-    events_ += static_cast<int64_t>(mapped->events.size());
-    auto offered = mixer_.OfferCommand("touch", mapped->command, static_cast<double>(f.time_us) / 1e6);
-    if (!offered) return Fail(offered.error());
-    ApplyCameraChange(mapped->command.camera, &camera_);
+    if (auto fed = FeedTouch(f, static_cast<double>(f.time_us) / 1e6); !fed) {
+      return Fail(fed.error());
+    }
   }
   mixer_.OfferPose("puppet", pose, t_s);
   return &mixer_.pose();
 }
 
 std::string TouchMix::Summary() const {
-  std::string s = "; touch (" + path_ + "): " + std::to_string(next_) + " of " +
-                  std::to_string(frames_.size()) + " frames used, " + std::to_string(events_) +
-                  " gesture events; mixed by " + std::string(MixRuleName(rule_)) + " (";
+  const bool live = tuio_ || evdev_;
+  std::string s = "; touch (" + source_ + "): " + std::to_string(used_) + " of " +
+                  std::to_string(live ? seen_ : static_cast<int64_t>(frames_.size())) +
+                  " frames used, " + std::to_string(events_) + " gesture events; mixed by " +
+                  std::string(MixRuleName(rule_)) + " (";
   const auto& regions = mixer_.regions();
   for (size_t k = 0; k < regions.size(); ++k) {
     const std::string owner = mixer_.owner(regions[k]);
@@ -684,20 +734,12 @@ int RecordEvdev(const std::string& uri, const Args& args, std::ostream& out, std
   rec.device = d.info();
   d.SetEventTap([&](const EvdevEvent& e) { rec.events.push_back(e); });
   if (!duration->has_value()) err << "posebridge record: recording until Ctrl-C\n";
-  InstallStopHandler();
-  const auto end = duration->has_value()
-                       ? std::chrono::steady_clock::now() +
-                             std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                 std::chrono::duration<double>(**duration))
-                       : std::chrono::steady_clock::time_point::max();
   std::optional<Error> lost;
-  while (!StopRequested() && std::chrono::steady_clock::now() < end) {
-    auto frames = d.Poll(std::chrono::milliseconds(50));
-    if (!frames) {
-      lost = frames.error();
-      break;  // keep what was recorded
-    }
-  }
+  RunLive(*duration, [&](std::chrono::milliseconds wait) {
+    auto frames = d.Poll(wait);
+    if (!frames) lost = frames.error();
+    return frames.has_value();  // on a loss, keep what was recorded
+  });
   const std::string out_path = *args.Get("-o");
   if (auto dir = EnsureParentDir(out_path); !dir) {
     err << "posebridge record: " << dir.error().ToString() << '\n';

@@ -11,8 +11,10 @@
 #include "core/result.h"
 #include "core/skeleton/skeleton.h"
 #include "core/view/camera.h"
+#include "devices/evdev_touch_device.h"
 #include "devices/pose_mixer.h"
 #include "devices/touch_gestures.h"
+#include "devices/tuio_listener.h"
 #include "protocols/evdev/mt_frame_assembler.h"
 
 namespace pb::cli {
@@ -26,26 +28,31 @@ class Args;
 Result<MixConfig> MixConfigFromArgs(const Args& args);
 class TouchMix {
  public:
-  static Result<std::unique_ptr<TouchMix>> Create(const std::string& path, const Args& args,
+  // `source`: an evemu recording (with --desc for an events-only file),
+  // or a live tuio: or evdev: URI (with --surface-mm, --grab as for replay).
+  static Result<std::unique_ptr<TouchMix>> Create(const std::string& source, const Args& args,
                                                   const Skeleton& skeleton);
-  // Feeds the touch frames up to t_s, then the puppet's pose at t_s;
-  // returns the mixed pose.
+  ~TouchMix();
+  // Feeds the touch frames up to t_s (a live source: those that have
+  // arrived), then the puppet's pose at t_s; returns the mixed pose.
   Result<const Pose*> Puppet(const Pose& pose, double t_s);
-  // "; touch (FILE): N of M frames used, ...; mixed by RULE (body: puppet, ...)".
+  // "; touch (SOURCE): N of M frames used, ...; mixed by RULE (body: puppet, ...)".
   std::string Summary() const;
 
  private:
-  TouchMix(const Skeleton& skeleton, PoseMixer mixer, TouchGestureMapper mapper,
-           MtFrameAssembler assembler);
-  const Skeleton* skeleton_;
+  TouchMix(PoseMixer mixer, TouchGestureMapper mapper);
+  Result<void> FeedTouch(const TouchFrame& frame, double t_s);
+
   PoseMixer mixer_;
   TouchGestureMapper mapper_;
-  MtFrameAssembler assembler_;
+  TouchAxes axes_;
   Camera camera_;
-  std::vector<TouchFrame> frames_;
+  std::vector<TouchFrame> frames_;  // a recording's, by time
   size_t next_ = 0;
-  int64_t events_ = 0;
-  std::string path_;
+  std::unique_ptr<TuioListener> tuio_;      // or a live source
+  std::unique_ptr<EvdevTouchDevice> evdev_;
+  int64_t seen_ = 0, used_ = 0, events_ = 0;
+  std::string source_;
   MixRule rule_ = MixRule::kOwnership;
 };
 

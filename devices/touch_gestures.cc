@@ -12,18 +12,13 @@
 #include "core/io/file.h"
 #include "core/kinematics/forward_kinematics.h"
 #include "core/kinematics/ik_analytic_arm.h"
+#include "core/math/angles.h"
 
 namespace pb {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
 constexpr double kDeg = kPi / 180.0;
-
-double WrapPi(double a) {
-  double r = std::remainder(a, 2.0 * kPi);
-  if (r <= -kPi) r += 2.0 * kPi;
-  return r;
-}
 
 Error ConfigError(ErrorCode code, std::string message, const std::string& file,
                   std::string path) {
@@ -491,7 +486,10 @@ Result<GestureOutput> TouchGestureMapper::Update(std::span<const TouchPoint> tou
     elbow.swivel_rad = WrapPi(elbow.swivel0_rad + cfg.swivel_gain_rad_per_mm * travel);
   }
   camera_.zoom_new = false;
-  if (!camera_.fingers.empty()) {
+  // As for hands: a camera finger lifted in this frame moves nothing, else
+  // the pan and zoom would jump by however far the other finger moved.
+  if (!camera_.fingers.empty() &&
+      std::none_of(camera_.fingers.begin(), camera_.fingers.end(), lifted_now)) {
     CameraGrip& g = camera_;
     const Finger* a = FindFinger(g.fingers[0]);
     const Finger* b = g.fingers.size() > 1 ? FindFinger(g.fingers[1]) : nullptr;

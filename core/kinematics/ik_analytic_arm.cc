@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "core/kinematics/joint_limits.h"
+#include "core/math/angles.h"
 
 namespace pb {
 namespace {
@@ -30,12 +31,6 @@ constexpr int kCoarseGridA = 4, kCoarseGridB = 3;
 constexpr int kFineGridA = 12, kFineGridB = 8;
 // The fine grid runs when the best coarse wrist missed the limits by less.
 constexpr double kFineGridMargin = 0.35;  // rad, 20 degrees
-
-double WrapPi(double a) {  // to (-pi, pi]
-  if (a > -kPi && a <= kPi) return a;  // the common case, without remainder()
-  a = std::remainder(a, kTwoPi);
-  return a <= -kPi ? a + kTwoPi : a;
-}
 
 // Signed angle of `q` about unit `axis`, for a q that turns about it.
 double AngleAbout(const Quat& q, const Vec3& axis) {

@@ -353,7 +353,7 @@ TEST(CliErrors, BadInputGetsOneClearLineAndANonZeroExit) {
       {{"replay", "evdev:/dev/input/event-none", "--duration", "1"}, 1,
        "/dev/input/event-none: No such file or directory"},
       {{"replay", "evdev:/dev/null"}, 1, "/dev/null: not an evdev input device"},
-      {{"replay", "evdev:/dev/input/event0", "--fast"}, 2, "--fast is not for a live touch device"},
+      {{"replay", "evdev:/dev/input/event0", "--fast"}, 2, "--fast is not for a live touch source"},
       {{"replay", kExample, "--grab"}, 2, "are for live touch input"},
       {{"record", "--device", "evdev:/dev/null", "-o", "/tmp/pb-never.evemu", "--duration", "1"}, 1,
        "/dev/null: not an evdev input device"},

@@ -12,6 +12,7 @@
 #include "core/kinematics/ik_solver.h"
 #include "core/skeleton/default_humanoid.h"
 #include "devices/touch_gestures.h"
+#include "tests/helpers/pose_json.h"
 #include "tests/helpers/run_cli.h"
 #include "tests/helpers/test_data.h"
 
@@ -198,12 +199,7 @@ TEST(CliTouch, GesturesDragAHandAndPrintEventsAndPoses) {
   // The last pose puts the hand under the finger, 20 mm up.
   const auto& last = poses.back();
   EXPECT_EQ(last["frame"], 4);
-  Pose pose = rest;
-  for (int j = 0; j < skel.num_joints(); ++j) {
-    const auto& q = last["joints"][skel.name(j)];
-    pose.local_rotations[static_cast<size_t>(j)] =
-        QuatFromWxyz(q[0].get<double>(), q[1].get<double>(), q[2].get<double>(), q[3].get<double>());
-  }
+  const Pose pose = testing::PoseFromJsonLine(skel, last);
   auto now = cam.Project(EffectorPosition(skel, *skel.FindChain("l_arm"), pose));
   ASSERT_TRUE(now);
   EXPECT_NEAR(now->x_mm, end_x, 0.5);
@@ -241,13 +237,7 @@ std::vector<nlohmann::json> PoseLines(const std::string& out) {
 }
 
 Pose PoseOf(const Skeleton& skel, const nlohmann::json& line) {
-  Pose pose = Pose::Rest(skel);
-  for (int j = 0; j < skel.num_joints(); ++j) {
-    const auto& q = line["joints"][skel.name(j)];
-    pose.local_rotations[static_cast<size_t>(j)] =
-        QuatFromWxyz(q[0].get<double>(), q[1].get<double>(), q[2].get<double>(), q[3].get<double>());
-  }
-  return pose;
+  return testing::PoseFromJsonLine(skel, line);
 }
 
 double JointAngleBetween(const Skeleton& skel, const nlohmann::json& a, const nlohmann::json& b,

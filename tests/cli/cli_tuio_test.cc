@@ -12,7 +12,9 @@
 #include "core/skeleton/default_humanoid.h"
 #include "devices/touch_gestures.h"
 #include "devices/tuio_listener.h"
+#include "tests/helpers/pose_json.h"
 #include "tests/helpers/run_cli.h"
+#include "tests/helpers/test_data.h"
 #include "tests/helpers/tuio_packets.h"
 
 namespace pb {
@@ -125,18 +127,48 @@ TEST(CliTuio, GesturesDragAHandFromATuioTable) {
   EXPECT_EQ(events.front()["handle"], "l_wrist");
   EXPECT_EQ(events.back()["phase"], "ended");
   ASSERT_FALSE(poses.empty());
-  Pose pose = rest;
-  for (int j = 0; j < skel.num_joints(); ++j) {
-    const auto& q = poses.back()["joints"][skel.name(j)];
-    pose.local_rotations[static_cast<size_t>(j)] =
-        QuatFromWxyz(q[0].get<double>(), q[1].get<double>(), q[2].get<double>(), q[3].get<double>());
-  }
+  const Pose pose = testing::PoseFromJsonLine(skel, poses.back());
   auto now = cam.Project(EffectorPosition(skel, *skel.FindChain("l_arm"), pose));
   ASSERT_TRUE(now);
   // float positions over the wire: 0.25 mm of 400 mm is 6e-4, far above
   // float's 6e-8 steps.
   EXPECT_NEAR(now->x_mm, hand->x_mm, 0.25);
   EXPECT_NEAR(now->y_mm, hand->y_mm - 30.0, 0.25);
+}
+
+TEST(CliTuio, FingersOnATuioTableRefineAPuppetReplayLive) {
+  const Skeleton skel = DefaultHumanoid();
+  const Pose rest = Pose::Rest(skel);
+  const Camera cam = GestureCamera(skel, rest, 400.0, 250.0);
+  auto hand = cam.Project(EffectorPosition(skel, *skel.FindChain("l_arm"), rest));
+  ASSERT_TRUE(hand);
+  const float x0 = static_cast<float>(hand->x_mm / 400.0);
+  const float y0 = static_cast<float>(hand->y_mm / 250.0);
+  const float y1 = static_cast<float>((hand->y_mm - 30.0) / 250.0);
+  const uint16_t port = FreePort();
+  // The 4 s wave session plays in real time while the fingers come in.
+  const RunResult r = ListenWhile(
+      {"replay", testing::SourcePath("examples/virtual-puppet-wave.hid"), "--jsonl", "--touch",
+       "tuio:udp://127.0.0.1:" + std::to_string(port), "--surface-mm", "400,250"},
+      [&] { Drag(port, x0, y0, x0, y1, 10); });
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto lines = Lines(r.out);
+  ASSERT_GT(lines.size(), 100u);
+  const Pose last = testing::PoseFromJsonLine(skel, lines.back());
+  // The hand stays where the finger left it (the arms are the touch's),
+  // the body is the puppet's wave.
+  auto now = cam.Project(EffectorPosition(skel, *skel.FindChain("l_arm"), last));
+  ASSERT_TRUE(now);
+  EXPECT_NEAR(now->x_mm, hand->x_mm, 0.25);
+  EXPECT_NEAR(now->y_mm, hand->y_mm - 30.0, 0.25);
+  const RunResult alone =
+      RunCli({"replay", testing::SourcePath("examples/virtual-puppet-wave.hid"), "--fast", "--jsonl"});
+  ASSERT_EQ(alone.code, 0) << alone.err;
+  const auto puppet = Lines(alone.out);
+  ASSERT_EQ(puppet.size(), lines.size());
+  for (const char* joint : {"waist", "chest", "neck", "head", "r_hip"}) {
+    EXPECT_EQ(puppet.back()["joints"][joint], lines.back()["joints"][joint]) << joint;
+  }
 }
 
 TEST(CliTuio, RejectsBadOptionsAndReportsABusyPort) {
@@ -146,13 +178,13 @@ TEST(CliTuio, RejectsBadOptionsAndReportsABusyPort) {
       << r.err;
   r = RunCli({"replay", "tuio:udp://127.0.0.1:3333", "--fast"});
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("--fast is not for a live TUIO source"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--fast is not for a live touch source"), std::string::npos) << r.err;
   r = RunCli({"replay", "tuio:udp://1.2.3:3333"});
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("not an IPv4 address"), std::string::npos) << r.err;
   r = RunCli({"replay", "recording.evemu", "--duration", "2"});
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("are for a live TUIO source"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("are for live touch input"), std::string::npos) << r.err;
   auto busy = TuioListener::Open(TuioEndpoint{"127.0.0.1", 0});
   ASSERT_TRUE(busy);
   r = RunCli({"replay", "tuio:udp://127.0.0.1:" + std::to_string((*busy)->port()), "--duration",

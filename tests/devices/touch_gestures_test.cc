@@ -562,6 +562,25 @@ TEST(TouchGestures, TwoFingersOnEmptySpacePanAndZoom) {
   for (const GestureEvent& e : s.events()) EXPECT_TRUE(e.chain.empty());
 }
 
+TEST(TouchGestures, APanFingerLiftingWhileTheOtherMovesMovesNoCamera) {
+  Session s;
+  const Pt a{30.0, 30.0}, b{70.0, 30.0};
+  s.Frame({Touch(1, a), Touch(2, b)});
+  s.Frame({Touch(1, Pt{a.x + 2, a.y}), Touch(2, Pt{b.x + 2, b.y})});
+  const Camera before = s.camera();
+  // 1 lifts while 2 jumps 15 mm toward it: no pan by the half-jump, no zoom.
+  auto out = s.Frame({Touch(2, Pt{b.x - 13, b.y})});
+  EXPECT_EQ(out.command.camera.pan_x_mm, 0.0);
+  EXPECT_EQ(out.command.camera.zoom_factor, 1.0);
+  EXPECT_EQ(s.camera().target_m, before.target_m);
+  EXPECT_EQ(s.camera().distance_m, before.distance_m);
+  EXPECT_TRUE(s.Events(GestureKind::kCameraZoom).empty());
+  // The remaining finger orbits from where it is now.
+  out = s.Frame({Touch(2, Pt{b.x - 3, b.y})});
+  EXPECT_NEAR(out.command.camera.orbit_yaw_rad,
+              -DefaultTouchGestureConfig().orbit_gain_rad_per_mm * 10.0, 1e-12);
+}
+
 TEST(TouchGestures, BothPanFingersLiftingAtOnceEndThePanAndBeginNothing) {
   Session s;
   const Pt a{30.0, 30.0}, b{70.0, 30.0};

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "core/kinematics/forward_kinematics.h"
+#include "core/math/angles.h"
 #include "core/skeleton/default_humanoid.h"
 #include "devices/touch_gestures.h"
 #include "protocols/evdev/evemu_recording.h"
@@ -28,12 +29,6 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 constexpr double kDeg = kPi / 180.0;
-
-double WrapPi(double a) {
-  double r = std::remainder(a, 2.0 * kPi);
-  if (r <= -kPi) r += 2.0 * kPi;
-  return r;
-}
 
 // The angle of a screen vector in device units, counter-clockwise as seen
 // on the screen positive: evdev y grows downward, so it is negated.
