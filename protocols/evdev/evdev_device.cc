@@ -1,5 +1,7 @@
 #include "protocols/evdev/evdev_device.h"
 
+#include <iterator>
+
 namespace pb {
 namespace {
 
@@ -8,7 +10,20 @@ bool BitSet(const std::vector<uint8_t>& bits, unsigned bit) {
   return byte < bits.size() && ((static_cast<unsigned>(bits[byte]) >> (bit % 8)) & 1u) != 0;
 }
 
+void TrimTrailingZeros(std::vector<uint8_t>* bits) {
+  while (!bits->empty() && bits->back() == 0) bits->pop_back();
+}
+
 }  // namespace
+
+EvdevDeviceInfo CanonicalBitmasks(EvdevDeviceInfo info) {
+  TrimTrailingZeros(&info.properties);
+  for (auto it = info.codes.begin(); it != info.codes.end();) {
+    TrimTrailingZeros(&it->second);
+    it = it->second.empty() ? info.codes.erase(it) : std::next(it);
+  }
+  return info;
+}
 
 bool EvdevDeviceInfo::HasProperty(unsigned property) const {
   return BitSet(properties, property);

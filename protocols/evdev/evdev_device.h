@@ -45,6 +45,14 @@ struct EvdevDeviceInfo {
   friend bool operator==(const EvdevDeviceInfo&, const EvdevDeviceInfo&) = default;
 };
 
+// `info` with every bitmask (properties and each type's codes) cut after
+// its last set bit and the types with no codes left out. The bits stay the
+// same, so HasProperty()/HasCode() answer as before; only the lengths, which
+// differ between sources (evemu writes whole kernel-sized masks, libinput
+// record lists codes), no longer do. Descriptions of one device from two
+// sources compare equal after it.
+EvdevDeviceInfo CanonicalBitmasks(EvdevDeviceInfo info);
+
 struct EvdevEvent {
   int64_t time_us = 0;  // since the stream's first event
   uint16_t type = 0, code = 0;

@@ -150,6 +150,34 @@ TEST(SerializeEvemu, WritesFormat13ThatParsesBackEqual) {
   EXPECT_EQ(loaded->events, r->events);
 }
 
+// evemu writes whole kernel-sized masks, zero types included; the
+// canonical form keeps exactly the set bits.
+TEST(CanonicalBitmasks, KeepsTheBitsAndDropsThePadding) {
+  auto r = ParseEvemu(
+      "N: x\nP: 02 00 00 00 00 00 00 00\nB: 00 0b 00 00 00 00 00 00 00\n"
+      "B: 01 00 00 00 00 00 00 00 00\nB: 01 00 04 00 00 00 00 00 00\n"
+      "B: 01 00 00 00 00 00 00 00 00\nB: 02 00 00 00 00 00 00 00 00\n"
+      "B: 03 03 00 00 00 00 80 00 00\n",
+      "padded.desc");
+  ASSERT_TRUE(r) << r.error().ToString();
+  const EvdevDeviceInfo c = CanonicalBitmasks(r->device);
+  EXPECT_EQ(c.properties, (std::vector<uint8_t>{0x02}));
+  EXPECT_EQ(c.codes.size(), 3u);  // EV_REL had no codes
+  EXPECT_EQ(c.codes.count(EV_REL), 0u);
+  EXPECT_EQ(c.codes.at(EV_SYN), (std::vector<uint8_t>{0x0b}));
+  EXPECT_EQ(c.codes.at(EV_KEY), (std::vector<uint8_t>{0, 0, 0, 0, 0, 0, 0, 0, 0, 0x04}));
+  EXPECT_EQ(c.codes.at(EV_ABS), (std::vector<uint8_t>{0x03, 0, 0, 0, 0, 0x80}));
+  for (unsigned code = 0; code < 0x300; ++code) {
+    EXPECT_EQ(c.HasCode(EV_KEY, static_cast<uint16_t>(code)),
+              r->device.HasCode(EV_KEY, static_cast<uint16_t>(code)));
+  }
+  EXPECT_TRUE(c.HasCode(EV_KEY, KEY_KPMINUS));  // 74: byte 9, bit 2
+  EXPECT_TRUE(c.HasCode(EV_ABS, ABS_MT_SLOT));
+  EXPECT_TRUE(c.HasProperty(INPUT_PROP_DIRECT));
+  EXPECT_EQ(CanonicalBitmasks(c), c);
+  EXPECT_EQ(c.name, "x");
+}
+
 // Every real recording in ../shared/data parses, and writing it out as 1.3
 // gives back the same description and events.
 TEST(ParseEvemu, ReadsAndRewritesEveryRealRecording) {
