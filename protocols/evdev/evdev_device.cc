@@ -1,7 +1,5 @@
 #include "protocols/evdev/evdev_device.h"
 
-#include <iterator>
-
 namespace pb {
 namespace {
 
@@ -18,9 +16,26 @@ void TrimTrailingZeros(std::vector<uint8_t>* bits) {
 
 EvdevDeviceInfo CanonicalBitmasks(EvdevDeviceInfo info) {
   TrimTrailingZeros(&info.properties);
+  std::vector<uint8_t> types;
+  if (auto it = info.codes.find(0); it != info.codes.end()) types = it->second;
   for (auto it = info.codes.begin(); it != info.codes.end();) {
     TrimTrailingZeros(&it->second);
-    it = it->second.empty() ? info.codes.erase(it) : std::next(it);
+    if (it->second.empty()) {
+      it = info.codes.erase(it);
+      continue;
+    }
+    if (it->first != 0) {
+      const size_t byte = it->first / 8u;
+      if (types.size() <= byte) types.resize(byte + 1, 0);
+      types[byte] = static_cast<uint8_t>(types[byte] | (1u << (it->first % 8u)));
+    }
+    ++it;
+  }
+  TrimTrailingZeros(&types);
+  if (types.empty()) {
+    info.codes.erase(0);
+  } else {
+    info.codes[0] = std::move(types);
   }
   return info;
 }

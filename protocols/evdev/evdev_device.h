@@ -46,11 +46,14 @@ struct EvdevDeviceInfo {
 };
 
 // `info` with every bitmask (properties and each type's codes) cut after
-// its last set bit and the types with no codes left out. The bits stay the
-// same, so HasProperty()/HasCode() answer as before; only the lengths, which
-// differ between sources (evemu writes whole kernel-sized masks, libinput
-// record lists codes), no longer do. Descriptions of one device from two
-// sources compare equal after it.
+// its last set bit, the types with no codes left out, and every type that
+// has codes named in type 0 (the supported types). Only the lengths of the
+// masks differ between sources (evemu writes whole kernel-sized masks,
+// libinput record lists codes), and some real evemu files have codes of a
+// type their B: 00 line leaves out (EV_MSC, EV_FF), which libinput record
+// cannot express; so descriptions of one device from two sources compare
+// equal after it. HasProperty() and HasCode() answer as before, except that
+// HasCode(EV_SYN, type) is now true for such a type.
 EvdevDeviceInfo CanonicalBitmasks(EvdevDeviceInfo info);
 
 struct EvdevEvent {

@@ -157,14 +157,17 @@ TEST(CanonicalBitmasks, KeepsTheBitsAndDropsThePadding) {
       "N: x\nP: 02 00 00 00 00 00 00 00\nB: 00 0b 00 00 00 00 00 00 00\n"
       "B: 01 00 00 00 00 00 00 00 00\nB: 01 00 04 00 00 00 00 00 00\n"
       "B: 01 00 00 00 00 00 00 00 00\nB: 02 00 00 00 00 00 00 00 00\n"
-      "B: 03 03 00 00 00 00 80 00 00\n",
+      "B: 03 03 00 00 00 00 80 00 00\nB: 04 20 00 00 00 00 00 00 00\n",
       "padded.desc");
   ASSERT_TRUE(r) << r.error().ToString();
   const EvdevDeviceInfo c = CanonicalBitmasks(r->device);
   EXPECT_EQ(c.properties, (std::vector<uint8_t>{0x02}));
-  EXPECT_EQ(c.codes.size(), 3u);  // EV_REL had no codes
+  EXPECT_EQ(c.codes.size(), 4u);  // EV_REL had no codes
   EXPECT_EQ(c.codes.count(EV_REL), 0u);
-  EXPECT_EQ(c.codes.at(EV_SYN), (std::vector<uint8_t>{0x0b}));
+  // EV_MSC has codes but B: 00 left it out (as in real files): it is added.
+  EXPECT_FALSE(r->device.HasCode(EV_SYN, EV_MSC));
+  EXPECT_EQ(c.codes.at(EV_SYN), (std::vector<uint8_t>{0x1b}));
+  EXPECT_TRUE(c.HasCode(EV_MSC, MSC_TIMESTAMP));
   EXPECT_EQ(c.codes.at(EV_KEY), (std::vector<uint8_t>{0, 0, 0, 0, 0, 0, 0, 0, 0, 0x04}));
   EXPECT_EQ(c.codes.at(EV_ABS), (std::vector<uint8_t>{0x03, 0, 0, 0, 0, 0x80}));
   for (unsigned code = 0; code < 0x300; ++code) {
