@@ -21,6 +21,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(pugixml REQUIRED)
 find_package(tl-expected REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(yaml-cpp REQUIRED)  # libinput record files (protocols/evdev)
 find_package(PkgConfig REQUIRED)
 
 if(PB_WITH_HIDAPI)
