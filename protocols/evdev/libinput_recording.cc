@@ -152,10 +152,12 @@ class Reader {
     return out;
   }
 
-  // An error at `mark` (0-based in the text yaml-cpp was given).
+  // An error at `mark` (0-based in the text yaml-cpp was given). yaml-cpp
+  // has no position for an empty document (and for errors not about a
+  // place); those point at the start.
   tl::unexpected<Error> FailAtMark(const YAML::Mark& mark, std::string message) const {
-    Error e{ErrorCode::kParse, std::move(message), file_, 0, 0, -1, {}};
-    if (!mark.is_null()) {
+    Error e{ErrorCode::kParse, std::move(message), file_, 1, 1, skipped_, {}};
+    if (!mark.is_null() && mark.pos >= 0) {
       e.line = mark.line + 1;
       e.column = mark.column + 1;
       e.byte_offset = mark.pos + skipped_;
@@ -474,10 +476,11 @@ std::string Quoted(std::string_view s) {
   return out;
 }
 
-// A node path as libinput writes it (plain), quoted when YAML would read
-// anything else into it.
+// A device node as libinput writes it (plain, /dev/input/event5); anything
+// that is not such a path is quoted, so YAML reads back the same string
+// (a plain `null` would read as nothing, `1:` as a mapping).
 std::string NodeScalar(std::string_view node) {
-  bool plain = !node.empty() && node.front() != '-';
+  bool plain = !node.empty() && node.front() == '/';
   for (char c : node) {
     const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
                     c == '/' || c == '_' || c == '.' || c == '-';

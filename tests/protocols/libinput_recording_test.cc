@@ -396,6 +396,11 @@ TEST(ParseLibinputRecording, LocatesEveryError) {
       {Edit(1, "version: one"), "bad.yml:1:10: version: 'one' is not a decimal integer"},
       {"version: 1\nndevices: 0\ndevices: []\n",
        "bad.yml:3:10: devices: expected a list of devices, found an empty list"},
+      {"", "bad.yml:1:1: expected a libinput record (a YAML mapping with 'version' and "
+           "'devices'), found nothing"},
+      {"# libinput record\n",
+       "bad.yml:1:1: expected a libinput record (a YAML mapping with 'version' and "
+       "'devices'), found nothing"},
       {"- version: 1\n",
        "bad.yml:1:1: expected a libinput record (a YAML mapping with 'version' and 'devices'), "
        "found a list"},
@@ -507,6 +512,11 @@ TEST(SerializeLibinputRecording, WritesTheWritersLayoutThatParsesBackEqual) {
   ASSERT_TRUE(odd_back) << odd_back.error().ToString();
   EXPECT_EQ(odd_back->recording.device.name, odd.device.name);
   EXPECT_EQ(odd_back->node, "/dev/my input: 1");
+  for (const char* node : {"null", "~", "", "1: 2", "- x"}) {
+    auto n = ParseLibinputRecording(SerializeLibinputRecording(odd, node), "node.yml");
+    ASSERT_TRUE(n) << node << ": " << n.error().ToString();
+    EXPECT_EQ(n->node, node);
+  }
 }
 
 // Every real evemu recording with a description, written out as
