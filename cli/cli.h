@@ -27,8 +27,8 @@ int CmdComplexity(const std::vector<std::string>& argv, std::ostream& out, std::
 int CmdIk(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
 
 class Args;
-// cmd_touch.cc: `replay` of an evemu touch recording (.evemu, .events,
-// .event), which CmdReplay hands over to.
+// cmd_touch.cc: `replay` of a touch recording, evemu (.evemu, .events,
+// .event) or libinput record (.yml, .yaml), which CmdReplay hands over to.
 bool IsTouchRecording(const std::string& path);
 int ReplayTouch(const std::string& path, const Args& args, std::ostream& out, std::ostream& err);
 

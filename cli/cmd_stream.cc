@@ -24,7 +24,7 @@ namespace pb::cli {
 namespace {
 
 constexpr const char* kReplayHelp = R"(usage: posebridge replay FILE|URI [--skeleton S] [--speed X | --fast] [--jsonl]
-       posebridge replay TOUCH.evemu [--desc DEVICE.desc] [--speed X | --fast] [--jsonl]
+       posebridge replay TOUCH.evemu|TOUCH.yml [--desc DEVICE.desc] [--speed X | --fast] [--jsonl]
                          [--gestures[=CONFIG.json] [--skeleton S]]
 
 Plays a recorded puppet session (a hid-recorder .hid file, or any device
@@ -59,10 +59,12 @@ calibration file that 'posebridge calibrate' stored for its serial, when
 there is one. Recordings are raw; --calibration FILE calibrates a replay (or
 any device), and --no-calibration turns the stored one off.
 
-Touch recordings (evemu files: .evemu, .events, .event; see
-docs/formats/evemu.md) replay as multitouch frames instead. An events-only
-file needs its device description: --desc DEVICE.desc. With --jsonl, one
-JSON object per frame (SYN_REPORT):
+Touch recordings (evemu files: .evemu, .events, .event, docs/formats/evemu.md;
+libinput record files: .yml, .yaml, docs/formats/libinput-record.md) replay
+as multitouch frames instead. An events-only evemu file needs its device
+description: --desc DEVICE.desc. Of a libinput recording with several
+devices, the first multitouch one plays. With --jsonl, one JSON object per
+frame (SYN_REPORT):
   {"t":s,"frame":n,"contacts":[{"id":i,"slot":s,"x":u,"y":u,"x_mm":mm,
    "y_mm":mm,"pressure":p}],"began":[ids],"ended":[ids],"btn_touch":b}
 x and y are device units; x_mm, y_mm only when the device gives a
@@ -346,7 +348,7 @@ int CmdReplay(const std::vector<std::string>& argv, std::ostream& out, std::ostr
     return kExitUsage;
   }
   if (args->Has("--gestures")) {
-    err << "posebridge replay: --gestures is for evemu touch recordings (.evemu, .events)\n";
+    err << "posebridge replay: --gestures is for touch recordings (.evemu, .events, .yml)\n";
     return kExitUsage;
   }
   auto stream = PickStream(*args, args->positional()[0], false);

@@ -1,6 +1,8 @@
-// `posebridge replay` of multitouch recordings (evemu files): touch frames.
+// `posebridge replay` of multitouch recordings (evemu files, libinput
+// record YAML): touch frames.
 #include <chrono>
 #include <cmath>
+#include <initializer_list>
 #include <optional>
 #include <ostream>
 #include <thread>
@@ -9,6 +11,7 @@
 #include "cli/common.h"
 #include "devices/touch_gestures.h"
 #include "protocols/evdev/evemu_recording.h"
+#include "protocols/evdev/libinput_recording.h"
 #include "protocols/evdev/mt_frame_assembler.h"
 
 namespace pb::cli {
@@ -66,16 +69,34 @@ struct GestureReplay {
   int64_t events = 0, poses = 0;
 };
 
-}  // namespace
-
-bool IsTouchRecording(const std::string& path) {
-  for (const char* ext : {".evemu", ".events", ".event"}) {
+bool EndsWithAny(const std::string& path, std::initializer_list<const char*> exts) {
+  for (const char* ext : exts) {
     const std::string e = ext;
     if (path.size() > e.size() && path.compare(path.size() - e.size(), e.size(), e) == 0) {
       return true;
     }
   }
   return false;
+}
+
+bool IsLibinputRecording(const std::string& path) {
+  return EndsWithAny(path, {".yml", ".yaml"});
+}
+
+// Either format, as the one value the replay below works on. A libinput
+// recording always carries its description; of several devices its reader
+// takes the first multitouch one.
+Result<EvemuRecording> LoadTouchRecording(const std::string& path) {
+  if (!IsLibinputRecording(path)) return LoadEvemu(path);
+  auto rec = LoadLibinputRecording(path);
+  if (!rec) return Fail(rec.error());
+  return std::move(rec->recording);
+}
+
+}  // namespace
+
+bool IsTouchRecording(const std::string& path) {
+  return EndsWithAny(path, {".evemu", ".events", ".event"}) || IsLibinputRecording(path);
 }
 
 int ReplayTouch(const std::string& path, const Args& args, std::ostream& out, std::ostream& err) {
@@ -107,7 +128,12 @@ int ReplayTouch(const std::string& path, const Args& args, std::ostream& out, st
     return kExitUsage;
   }
   const double pace = speed->value_or(1.0);
-  auto rec = LoadEvemu(path);
+  if (args.Has("--desc") && IsLibinputRecording(path)) {
+    err << "posebridge replay: --desc is for events-only evemu files; " << path
+        << " (libinput record) has its description\n";
+    return kExitUsage;
+  }
+  auto rec = LoadTouchRecording(path);
   if (!rec) {
     err << "posebridge replay: " << rec.error().ToString() << '\n';
     return kExitFailure;

@@ -1,4 +1,4 @@
-// `posebridge replay` of evemu touch recordings.
+// `posebridge replay` of touch recordings (evemu, libinput record).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -99,6 +99,99 @@ TEST(CliTouch, SummarizesAndReportsBadInput) {
   const RunResult f = RunCli({"replay", path, "--fast", "--speed", "2"});
   EXPECT_EQ(f.code, 2);
   EXPECT_NE(f.err.find("exclude each other"), std::string::npos) << f.err;
+}
+
+// kTwoFingers as `libinput record` writes it, after a keyboard recorded
+// in the same file (the replay takes the touchscreen); written for this
+// test.
+constexpr const char* kTwoFingersYaml = R"(# libinput record
+version: 1
+ndevices: 2
+libinput:
+  version: "1.22.1"
+  git: "unknown"
+system:
+  kernel: "6.1.0"
+  dmi: "dmi:unknown"
+devices:
+- node: /dev/input/event3
+  evdev:
+    name: "AT Translated Set 2 keyboard"
+    id: [17, 1, 1, 43841]
+    codes:
+      0: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15] # EV_SYN
+      1: [1, 30] # EV_KEY
+    properties: []
+  events:
+- node: /dev/input/event7
+  evdev:
+    name: "Test Touch"
+    id: [3, 1, 2, 1]
+    codes:
+      0: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15] # EV_SYN
+      1: [330] # EV_KEY
+      3: [47, 53, 54, 57] # EV_ABS
+    absinfo:
+      47: [0, 1, 0, 0, 0]
+      53: [0, 1000, 0, 0, 10]
+      54: [0, 500, 0, 0, 10]
+      57: [0, 65535, 0, 0, 0]
+    properties: [1]
+  events:
+  - evdev:
+    - [100,      0,   3,  57,       5] # EV_ABS / ABS_MT_TRACKING_ID         5
+    - [100,      0,   3,  53,     100] # EV_ABS / ABS_MT_POSITION_X        100 (+100)
+    - [100,      0,   3,  54,     200] # EV_ABS / ABS_MT_POSITION_Y        200 (+200)
+    - [100,      0,   1, 330,       1] # EV_KEY / BTN_TOUCH                  1
+    - [100,      0,   0,   0,       0] # ------------ SYN_REPORT (0) ---------- +0ms
+  - evdev:
+    - [100,  10000,   3,  47,       1] # EV_ABS / ABS_MT_SLOT                1
+    - [100,  10000,   3,  57,       6] # EV_ABS / ABS_MT_TRACKING_ID         6
+    - [100,  10000,   3,  53,     700] # EV_ABS / ABS_MT_POSITION_X        700 (+700)
+    - [100,  10000,   0,   0,       0] # ------------ SYN_REPORT (0) ---------- +10ms
+  - evdev:
+    - [100,  20000,   3,  57,      -1] # EV_ABS / ABS_MT_TRACKING_ID        -1
+    - [100,  20000,   0,   0,       0] # ------------ SYN_REPORT (0) ---------- +10ms
+)";
+
+TEST(CliTouch, ReplaysALibinputRecordingLikeTheSameEvemuRecording) {
+  const std::string evemu = WriteFixture("two.evemu", kTwoFingers);
+  const RunResult e = RunCli({"replay", evemu, "--fast", "--jsonl"});
+  ASSERT_EQ(e.code, 0) << e.err;
+  ASSERT_FALSE(e.out.empty());
+
+  const std::string yml = WriteFixture("two.yml", kTwoFingersYaml);
+  const RunResult r = RunCli({"replay", yml, "--fast"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out, "Test Touch (" + yml + "): 3 frames over 0.02 s, 2 contacts, at most 2 at "
+                   "once, protocol B with 2 slots, touchscreen\n");
+  const RunResult j = RunCli({"replay", yml, "--fast", "--jsonl"});
+  ASSERT_EQ(j.code, 0) << j.err;
+  EXPECT_EQ(j.out, e.out) << "the same frames as from the evemu file";
+
+  const std::string yaml = WriteFixture("two.yaml", kTwoFingersYaml);
+  const RunResult d = RunCli({"replay", yaml, "--fast", "--desc", yaml});
+  EXPECT_EQ(d.code, 2);
+  EXPECT_NE(d.err.find("--desc is for events-only evemu files"), std::string::npos) << d.err;
+
+  std::string broken = kTwoFingersYaml;
+  broken.replace(broken.find("[100,  10000,   3,  57,       6]"), 32, "[100,  10000,   3,  57]");
+  const std::string bad = WriteFixture("bad.yml", broken);
+  const RunResult b = RunCli({"replay", bad, "--fast"});
+  EXPECT_EQ(b.code, 1);
+  EXPECT_EQ(b.err, "posebridge replay: " + bad + ":43:7: devices[1].events[1].evdev[1]: expected "
+                   "an event [sec, usec, type, code, value], found 4 fields\n");
+}
+
+TEST(CliTouch, ReplaysTheLibinputRecordExample) {
+  const RunResult r =
+      RunCli({"replay", testing::SourcePath("examples/two-finger-pinch.yml"), "--fast"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("posebridge example touchscreen ("), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("): 10 frames over 0.108 s, 2 contacts, at most 2 at once, protocol B "
+                       "with 10 slots, touchscreen"),
+            std::string::npos)
+      << r.out;
 }
 
 TEST(CliTouch, ReplaysARealProtocolARecordingWithItsDescription) {
