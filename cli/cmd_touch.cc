@@ -1,12 +1,15 @@
-// `posebridge replay` of multitouch recordings (evemu files): touch frames.
+// Touch input on the command line: `posebridge replay` of multitouch
+// recordings (evemu files, libinput record YAML), of live touchscreens
+// (evdev:) and TUIO trackers (tuio:), touch mixed into a puppet replay
+// (--touch), and `posebridge record` from a touchscreen.
 #include <charconv>
-#include <initializer_list>
 #include <chrono>
 #include <cmath>
-#include <optional>
-#include <ostream>
+#include <initializer_list>
 #include <map>
 #include <memory>
+#include <optional>
+#include <ostream>
 #include <sstream>
 #include <thread>
 
@@ -17,6 +20,7 @@
 #include "devices/touch_gestures.h"
 #include "devices/tuio_listener.h"
 #include "protocols/evdev/evemu_recording.h"
+#include "protocols/evdev/libinput_recording.h"
 #include "protocols/evdev/mt_frame_assembler.h"
 
 namespace pb::cli {
@@ -169,16 +173,34 @@ class TouchSink {
   std::unique_ptr<GestureReplay> g_;
 };
 
-}  // namespace
-
-bool IsTouchRecording(const std::string& path) {
-  for (const char* ext : {".evemu", ".events", ".event"}) {
+bool EndsWithAny(const std::string& path, std::initializer_list<const char*> exts) {
+  for (const char* ext : exts) {
     const std::string e = ext;
     if (path.size() > e.size() && path.compare(path.size() - e.size(), e.size(), e) == 0) {
       return true;
     }
   }
   return false;
+}
+
+bool IsLibinputRecording(const std::string& path) {
+  return EndsWithAny(path, {".yml", ".yaml"});
+}
+
+// Either format, as the one value the replay below works on. A libinput
+// recording always carries its description; of several devices its reader
+// takes the first multitouch one.
+Result<EvemuRecording> LoadTouchRecording(const std::string& path) {
+  if (!IsLibinputRecording(path)) return LoadEvemu(path);
+  auto rec = LoadLibinputRecording(path);
+  if (!rec) return Fail(rec.error());
+  return std::move(rec->recording);
+}
+
+}  // namespace
+
+bool IsTouchRecording(const std::string& path) {
+  return EndsWithAny(path, {".evemu", ".events", ".event"}) || IsLibinputRecording(path);
 }
 
 int ReplayTouch(const std::string& path, const Args& args, std::ostream& out, std::ostream& err) {
@@ -210,7 +232,12 @@ int ReplayTouch(const std::string& path, const Args& args, std::ostream& out, st
     return kExitUsage;
   }
   const double pace = speed->value_or(1.0);
-  auto rec = LoadEvemu(path);
+  if (args.Has("--desc") && IsLibinputRecording(path)) {
+    err << "posebridge replay: --desc is for events-only evemu files; " << path
+        << " (libinput record) has its description\n";
+    return kExitUsage;
+  }
+  auto rec = LoadTouchRecording(path);
   if (!rec) {
     err << "posebridge replay: " << rec.error().ToString() << '\n';
     return kExitFailure;
@@ -616,7 +643,11 @@ Result<std::unique_ptr<TouchMix>> TouchMix::Create(const std::string& source, co
     mix->axes_ = (*device)->assembler().axes();
     mix->evdev_ = std::move(*device);
   } else {
-    auto rec = LoadEvemu(source);
+    if (args.Has("--desc") && IsLibinputRecording(source)) {
+      return Fail(ErrorCode::kInvalidArgument,
+                  "--desc is for events-only evemu files; " + source + " has its description");
+    }
+    auto rec = LoadTouchRecording(source);
     if (!rec) return Fail(rec.error());
     if (auto desc_path = args.Get("--desc")) {
       auto desc = LoadEvemu(*desc_path);

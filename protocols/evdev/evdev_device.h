@@ -45,6 +45,17 @@ struct EvdevDeviceInfo {
   friend bool operator==(const EvdevDeviceInfo&, const EvdevDeviceInfo&) = default;
 };
 
+// `info` with every bitmask (properties and each type's codes) cut after
+// its last set bit, the types with no codes left out, and every type that
+// has codes named in type 0 (the supported types). Only the lengths of the
+// masks differ between sources (evemu writes whole kernel-sized masks,
+// libinput record lists codes), and some real evemu files have codes of a
+// type their B: 00 line leaves out (EV_MSC, EV_FF), which libinput record
+// cannot express; so descriptions of one device from two sources compare
+// equal after it. HasProperty() and HasCode() answer as before, except that
+// HasCode(EV_SYN, type) is now true for such a type.
+EvdevDeviceInfo CanonicalBitmasks(EvdevDeviceInfo info);
+
 struct EvdevEvent {
   int64_t time_us = 0;  // since the stream's first event
   uint16_t type = 0, code = 0;
