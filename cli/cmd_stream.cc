@@ -398,13 +398,24 @@ int CmdReplay(const std::vector<std::string>& argv, std::ostream& out, std::ostr
   if (IsEvdevUri(args->positional()[0])) {
     return ReadEvdev(args->positional()[0], *args, out, err);
   }
-  if (args->Has("--duration") ||
-      ((args->Has("--surface-mm") || args->Has("--grab")) && !args->Has("--touch"))) {
-    err << "posebridge replay: --duration, --surface-mm and --grab are for live touch input "
+  if (args->Has("--duration")) {
+    err << "posebridge replay: --duration is for live touch input (replay tuio:... or "
+           "evdev:...); a puppet replay ends with its recording, a live puppet with Ctrl-C\n";
+    return kExitUsage;
+  }
+  if ((args->Has("--surface-mm") || args->Has("--grab")) && !args->Has("--touch")) {
+    err << "posebridge replay: --surface-mm and --grab are for live touch input "
            "(tuio:..., evdev:...)\n";
     return kExitUsage;
   }
   if (IsTouchRecording(args->positional()[0])) {
+    for (const char* opt : {"--touch", "--mix", "--owner", "--priority"}) {
+      if (args->Has(opt)) {
+        err << "posebridge replay: " << opt << " mixes touch into a puppet replay; "
+            << args->positional()[0] << " is a touch recording\n";
+        return kExitUsage;
+      }
+    }
     return ReplayTouch(args->positional()[0], *args, out, err);
   }
   const bool mixing = args->Has("--touch");

@@ -452,7 +452,11 @@ int ListenTuio(const std::string& uri, const Args& args, std::ostream& out, std:
                      err);
     for (const TuioFrame& f : *frames) {
       last_t = static_cast<double>(f.frame.time_us) / 1e6;
-      auto done = sink->Frame(f.frame, l.decoder().axes(), out, &f.source, true);
+      // The gestures see one surface: every source's fingers together (one
+      // source's frame alone would lift the others' fingers).
+      auto done = args.Has("--gestures")
+                      ? sink->Frame(l.Merged(f), l.decoder().axes(), out)
+                      : sink->Frame(f.frame, l.decoder().axes(), out, &f.source, true);
       if (!done) {
         err << "posebridge replay: TUIO " << f.source << ": frame " << f.frame.index << ": "
             << done.error().ToString() << '\n';
@@ -559,7 +563,7 @@ Result<std::string> MixSource(const std::string& option, const std::string& name
 
 }  // namespace
 
-Result<MixConfig> MixConfigFromArgs(const Args& args) {
+Result<MixConfig> MixConfigFromArgs(const Args& args, const std::vector<std::string>& touch_chains) {
   MixConfig c;
   const std::string rule = args.GetOr("--mix", "ownership");
   auto parsed = ParseMixRule(rule);
@@ -585,8 +589,9 @@ Result<MixConfig> MixConfigFromArgs(const Args& args) {
         c.owners[region] = *s;
       }
     } else {
-      c.owners["l_arm"] = "touch";  // the fingers refine the hands
-      c.owners["r_arm"] = "touch";
+      // The fingers refine what they can grab (the hands, on the default
+      // humanoid); the puppet sets the rest.
+      for (const std::string& chain : touch_chains) c.owners[chain] = "touch";
     }
   }
   if (auto priorities = args.Get("--priority")) {
@@ -611,12 +616,19 @@ Result<MixConfig> MixConfigFromArgs(const Args& args) {
 
 Result<std::unique_ptr<TouchMix>> TouchMix::Create(const std::string& source, const Args& args,
                                                    const Skeleton& skeleton) {
-  auto config = MixConfigFromArgs(args);
-  if (!config) return Fail(config.error());
   const std::string gestures_path = args.GetOr("--gestures", "");
   auto gestures = gestures_path.empty() ? Result<TouchGestureConfig>(DefaultTouchGestureConfig())
                                         : LoadTouchGestureConfig(gestures_path);
   if (!gestures) return Fail(gestures.error());
+  std::vector<std::string> touch_chains;  // the chains the gestures can move
+  for (const GestureHandle& h : gestures->handles) {
+    if (skeleton.FindChain(h.chain) &&
+        std::find(touch_chains.begin(), touch_chains.end(), h.chain) == touch_chains.end()) {
+      touch_chains.push_back(h.chain);
+    }
+  }
+  auto config = MixConfigFromArgs(args, touch_chains);
+  if (!config) return Fail(config.error());
   auto mixer = PoseMixer::Create(skeleton, *config);
   if (!mixer) return Fail(mixer.error());
   auto mapper = TouchGestureMapper::Create(skeleton, std::move(*gestures));
@@ -624,6 +636,12 @@ Result<std::unique_ptr<TouchMix>> TouchMix::Create(const std::string& source, co
   std::unique_ptr<TouchMix> mix(new TouchMix(std::move(*mixer), std::move(*mapper)));
   mix->source_ = source;
   mix->rule_ = config->rule;
+  if (!IsTuioUri(source) && args.Has("--surface-mm")) {
+    return Fail(ErrorCode::kInvalidArgument, "--surface-mm is for a TUIO source (--touch tuio:...)");
+  }
+  if (!IsEvdevUri(source) && args.Has("--grab")) {
+    return Fail(ErrorCode::kInvalidArgument, "--grab is for a touchscreen (--touch evdev:...)");
+  }
   if (IsTuioUri(source)) {
     if (args.Has("--desc")) return Fail(ErrorCode::kInvalidArgument, "--desc is for recordings");
     auto endpoint = ParseTuioUri(source);
@@ -702,7 +720,7 @@ Result<const Pose*> TouchMix::Puppet(const Pose& pose, double t_s) {
     if (tuio_) {
       auto got = tuio_->Poll(std::chrono::milliseconds(0));
       if (!got) return Fail(got.error());
-      for (TuioFrame& f : *got) frames.push_back(std::move(f.frame));
+      for (const TuioFrame& f : *got) frames.push_back(tuio_->Merged(f));
     } else {
       auto got = evdev_->Poll(std::chrono::milliseconds(0));
       if (!got) return Fail(got.error());
@@ -720,7 +738,7 @@ Result<const Pose*> TouchMix::Puppet(const Pose& pose, double t_s) {
       return Fail(fed.error());
     }
   }
-  mixer_.OfferPose("puppet", pose, t_s);
+  if (auto offered = mixer_.OfferPose("puppet", pose, t_s); !offered) return Fail(offered.error());
   return &mixer_.pose();
 }
 
@@ -751,6 +769,10 @@ int RecordEvdev(const std::string& uri, const Args& args, std::ostream& out, std
   auto duration = args.GetDouble("--duration");
   if (!duration) {
     err << "posebridge record: " << duration.error().message << '\n';
+    return kExitUsage;
+  }
+  if (duration->has_value() && !(**duration > 0.0)) {
+    err << "posebridge record: --duration must be > 0\n";
     return kExitUsage;
   }
   auto device = EvdevTouchDevice::Open(*path, false);

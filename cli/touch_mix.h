@@ -23,9 +23,11 @@ class Args;
 
 // --mix RULE (ownership, last-writer, priority), --owner REGION=SOURCE,...
 // and --priority SOURCE=N,... set the rules; the sources are "puppet" and
-// "touch". The default: ownership, the arms to the touch, the rest to the
-// puppet.
-Result<MixConfig> MixConfigFromArgs(const Args& args);
+// "touch". The default: ownership, the chains the gestures can move (the
+// arms) to the touch, the rest to the puppet.
+// `touch_chains`: the chains the touch gestures can move, which the touch
+// owns by default.
+Result<MixConfig> MixConfigFromArgs(const Args& args, const std::vector<std::string>& touch_chains);
 class TouchMix {
  public:
   // `source`: an evemu recording (with --desc for an events-only file),

@@ -5,6 +5,7 @@
 #include <libevdev/libevdev.h>
 #include <linux/input.h>
 #include <poll.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -15,6 +16,8 @@ namespace pb {
 namespace {
 
 constexpr std::string_view kScheme = "evdev:";
+// As many slots as the frame assembler keeps.
+constexpr int kMaxSlots = 256;
 
 std::string Errno(int err) { return std::strerror(err); }
 
@@ -85,6 +88,16 @@ Result<UniqueLibevdev> LibevdevFromInfo(const EvdevDeviceInfo& info) {
       if (!info.HasCode(type, code) && !(type == EV_ABS && info.Abs(code))) continue;
       input_absinfo abs{};
       const void* data = nullptr;
+      if (type == EV_ABS && code == ABS_MT_SLOT) {
+        // libevdev allocates state for every slot the range allows.
+        const EvdevAbsInfo* a = info.Abs(code);
+        if (a && (a->minimum != 0 || a->maximum < 0 || a->maximum >= kMaxSlots)) {
+          return Fail(ErrorCode::kOutOfRange,
+                      "ABS_MT_SLOT range " + std::to_string(a->minimum) + ".." +
+                          std::to_string(a->maximum) + ": a device has slots 0..N-1, at most " +
+                          std::to_string(kMaxSlots));
+        }
+      }
       if (type == EV_ABS) {
         const EvdevAbsInfo* a = info.Abs(code);
         if (a) {
@@ -153,6 +166,41 @@ Result<std::string> ParseEvdevUri(std::string_view uri) {
                 std::string(uri) + ": expected evdev:/dev/input/eventN (an absolute path)");
   }
   return std::string(path);
+}
+
+std::vector<EvdevEvent> TouchStateEvents(const libevdev* dev) {
+  std::vector<EvdevEvent> events;
+  const int slots = libevdev_get_num_slots(dev);
+  bool any = false;
+  const auto abs = [&](uint16_t code, int32_t value) {
+    events.push_back(EvdevEvent{0, EV_ABS, code, value});
+  };
+  for (int s = 0; s < slots; ++s) {
+    const int id = libevdev_get_slot_value(dev, static_cast<unsigned>(s), ABS_MT_TRACKING_ID);
+    if (id < 0) continue;
+    any = true;
+    abs(ABS_MT_SLOT, s);
+    abs(ABS_MT_TRACKING_ID, id);
+    for (uint16_t code : {uint16_t{ABS_MT_POSITION_X}, uint16_t{ABS_MT_POSITION_Y},
+                          uint16_t{ABS_MT_PRESSURE}, uint16_t{ABS_MT_TOUCH_MAJOR},
+                          uint16_t{ABS_MT_TOUCH_MINOR}, uint16_t{ABS_MT_ORIENTATION},
+                          uint16_t{ABS_MT_TOOL_TYPE}}) {
+      if (libevdev_has_event_code(dev, EV_ABS, code)) {
+        abs(code, libevdev_get_slot_value(dev, static_cast<unsigned>(s), code));
+      }
+    }
+  }
+  if (!any) return {};
+  abs(ABS_MT_SLOT, libevdev_get_current_slot(dev));
+  for (uint16_t key : {uint16_t{BTN_TOUCH}, uint16_t{BTN_TOOL_FINGER}, uint16_t{BTN_TOOL_DOUBLETAP},
+                       uint16_t{BTN_TOOL_TRIPLETAP}, uint16_t{BTN_TOOL_QUADTAP},
+                       uint16_t{BTN_TOOL_QUINTTAP}}) {
+    if (libevdev_has_event_code(dev, EV_KEY, key) && libevdev_get_event_value(dev, EV_KEY, key)) {
+      events.push_back(EvdevEvent{0, EV_KEY, key, 1});
+    }
+  }
+  events.push_back(EvdevEvent{0, EV_SYN, SYN_REPORT, 0});
+  return events;
 }
 
 Result<void> ReadEvdevEvents(EvdevEventSource& source, MtFrameAssembler& assembler,
@@ -236,16 +284,33 @@ Result<std::unique_ptr<EvdevTouchDevice>> EvdevTouchDevice::Open(const std::stri
                                       "; another program holds it)");
     }
   }
-  return std::unique_ptr<EvdevTouchDevice>(
+  // Event times from the monotonic clock: a wall-clock step (NTP) would
+  // make a recording go back in time.
+  libevdev_set_clock_id(dev.get(), CLOCK_MONOTONIC);
+  std::unique_ptr<EvdevTouchDevice> device(
       new EvdevTouchDevice(path, fd, std::move(dev), std::move(info)));
+  // Fingers already down: the kernel sends only changes, so without this
+  // they would be ignored until lifted. Their first frame is `resynced`.
+  const std::vector<EvdevEvent> state = TouchStateEvents(device->dev_.get());
+  if (!state.empty()) {
+    device->assembler_.SyncedByBackend();
+    device->initial_ = state;
+    for (const EvdevEvent& e : state) {
+      if (auto f = device->assembler_.Feed(e)) device->pending_.push_back(std::move(*f));
+    }
+  }
+  return device;
 }
 
 Result<std::vector<TouchFrame>> EvdevTouchDevice::Poll(std::chrono::milliseconds timeout) {
-  std::vector<TouchFrame> frames;
+  std::vector<TouchFrame> frames = std::move(pending_);
+  pending_.clear();
+  if (!frames.empty()) timeout = std::chrono::milliseconds(0);
   // libevdev may hold events it read already; only wait when it has none.
   if (libevdev_has_event_pending(dev_.get()) == 0) {
     pollfd p{fd_, POLLIN, 0};
-    const int ready = poll(&p, 1, static_cast<int>(std::max<int64_t>(0, timeout.count())));
+    const int ready =
+        poll(&p, 1, static_cast<int>(std::clamp<int64_t>(timeout.count(), 0, 60000)));
     if (ready < 0 && errno != EINTR) return Fail(ErrorCode::kIo, path_ + ": poll: " + Errno(errno));
     if (ready <= 0) return frames;
     if (p.revents & (POLLERR | POLLHUP | POLLNVAL)) {

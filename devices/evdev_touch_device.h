@@ -94,9 +94,17 @@ Result<void> ReadEvdevEvents(EvdevEventSource& source, MtFrameAssembler& assembl
                              std::optional<int64_t>* first_us, std::vector<TouchFrame>* frames,
                              EvdevReadStats* stats, const EvdevEventTap& tap = {});
 
+// The device's touch state now, as the events that would set it up from
+// nothing (each active slot's tracking id and values, the current slot, the
+// touch buttons, a SYN_REPORT); none when no finger is down. Open() feeds
+// them, so fingers already down when it opens are seen.
+std::vector<EvdevEvent> TouchStateEvents(const libevdev* dev);
+
 class EvdevTouchDevice {
  public:
-  // Opens the node (read-only, non-blocking) and reads its description.
+  // Opens the node (read-only, non-blocking) and reads its description and
+  // the fingers already down (the first Poll() gives them as a frame).
+  // Event times come from CLOCK_MONOTONIC.
   // `grab`: take the device exclusively (EVIOCGRAB), so the desktop does
   // not also act on the fingers. Errors name the path and the reason
   // (missing, permission, not an evdev device, not multitouch).
@@ -113,8 +121,15 @@ class EvdevTouchDevice {
   // Waits up to `timeout` for input, then reads all of it.
   Result<std::vector<TouchFrame>> Poll(std::chrono::milliseconds timeout);
 
-  // Every event read from now on (see EvdevEventTap).
-  void SetEventTap(EvdevEventTap tap) { tap_ = std::move(tap); }
+  // Every event read from now on (see EvdevEventTap), after the events of
+  // the state at Open() (TouchStateEvents), so a recording starts with the
+  // fingers that were already down.
+  void SetEventTap(EvdevEventTap tap) {
+    tap_ = std::move(tap);
+    if (tap_) {
+      for (const EvdevEvent& e : initial_) tap_(e);
+    }
+  }
 
  private:
   EvdevTouchDevice(std::string path, int fd, UniqueLibevdev dev, EvdevDeviceInfo info);
@@ -127,6 +142,8 @@ class EvdevTouchDevice {
   std::optional<int64_t> first_us_;
   EvdevReadStats stats_;
   EvdevEventTap tap_;
+  std::vector<TouchFrame> pending_;  // the fingers down at Open(), as a frame
+  std::vector<EvdevEvent> initial_;  // and as events
 };
 
 // The event nodes under `dir` (normally /dev/input) that are multitouch

@@ -35,7 +35,14 @@ PoseMixer::PoseMixer(const Skeleton& skeleton, MixConfig config)
 Result<PoseMixer> PoseMixer::Create(const Skeleton& skeleton, MixConfig config) {
   PoseMixer m(skeleton, std::move(config));
   m.regions_.push_back(Region{std::string(kBodyRegion), {}, {}, {}});
-  for (const Chain& c : skeleton.chains()) m.regions_.push_back(Region{c.name, {}, {}, {}});
+  for (const Chain& c : skeleton.chains()) {
+    if (c.name == kBodyRegion) {
+      return Fail(ErrorCode::kInvalidArgument,
+                  "the skeleton has a chain named 'body', the mixer's name for the joints in no "
+                  "chain");
+    }
+    m.regions_.push_back(Region{c.name, {}, {}, {}});
+  }
   const int n = skeleton.num_joints();
   m.region_of_joint_.assign(static_cast<size_t>(n), 0);
   for (int j = 0; j < n; ++j) {
@@ -77,16 +84,30 @@ std::string PoseMixer::owner(std::string_view region) const {
   return {};
 }
 
-PoseMixer::Source& PoseMixer::SourceNamed(std::string_view name, bool is_ik) {
+Result<PoseMixer::Source*> PoseMixer::SourceNamed(std::string_view name, bool is_ik) {
   auto it = sources_.find(name);
   if (it == sources_.end()) {
     it = sources_.emplace(std::string(name), Source{std::string(name), is_ik, {}, {}}).first;
   }
-  return it->second;
+  if (it->second.is_ik != is_ik) {
+    return Fail(ErrorCode::kInvalidArgument,
+                "source '" + std::string(name) + "' offered " +
+                    (is_ik ? "IK targets" : "a pose") + " but is a " +
+                    (it->second.is_ik ? "source of IK targets" : "pose source"));
+  }
+  return &it->second;
 }
 
-void PoseMixer::OfferPose(std::string_view source, const Pose& pose, double t_s) {
-  Source& s = SourceNamed(source, false);
+Result<void> PoseMixer::OfferPose(std::string_view source, const Pose& pose, double t_s) {
+  if (pose.local_rotations.size() != static_cast<size_t>(skeleton_->num_joints())) {
+    return Fail(ErrorCode::kInvalidArgument,
+                "pose from '" + std::string(source) + "' has " +
+                    std::to_string(pose.local_rotations.size()) + " joints; the skeleton has " +
+                    std::to_string(skeleton_->num_joints()));
+  }
+  auto named = SourceNamed(source, false);
+  if (!named) return Fail(named.error());
+  Source& s = **named;
   for (Region& r : regions_) {
     auto [it, fresh] = r.writers.try_emplace(std::string(source));
     Writer& w = it->second;
@@ -106,7 +127,7 @@ void PoseMixer::OfferPose(std::string_view source, const Pose& pose, double t_s)
   }
   s.pose = pose;
   PickOwners(t_s);
-  (void)Rebuild();  // pose sources alone never run a solver
+  return Rebuild();  // solves again the targets IK sources hold
 }
 
 Result<void> PoseMixer::OfferCommand(std::string_view source, const PoseCommand& command,
@@ -119,7 +140,9 @@ Result<void> PoseMixer::OfferCommand(std::string_view source, const PoseCommand&
     }
     targets[t.chain] = t;
   }
-  Source& s = SourceNamed(source, true);
+  auto named = SourceNamed(source, true);
+  if (!named) return Fail(named.error());
+  Source& s = **named;
   for (Region& r : regions_) {
     if (r.name == kBodyRegion) continue;
     Writer& w = r.writers[std::string(source)];

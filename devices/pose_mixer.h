@@ -66,14 +66,18 @@ struct MixConfig {
 class PoseMixer {
  public:
   // Fails with kNotFound for an owners key that is neither a chain nor
-  // "body".
+  // "body", and kInvalidArgument for a skeleton with a chain named "body".
   static Result<PoseMixer> Create(const Skeleton& skeleton, MixConfig config);
 
-  // A whole pose from a pose (FK) source at time t_s.
-  void OfferPose(std::string_view source, const Pose& pose, double t_s);
+  // A whole pose from a pose (FK) source at time t_s. kInvalidArgument for a
+  // pose of another skeleton's size, or a source that offered IK targets
+  // before; a held IK target that no longer solves gives the solver's error
+  // (the pose is then the other regions' update, that chain as it was).
+  Result<void> OfferPose(std::string_view source, const Pose& pose, double t_s);
   // IK targets from an IK source at time t_s: the whole wanted state of the
   // chains it names; chains it no longer names it lets go of. The command's
-  // camera change is the caller's to apply. Errors are the solvers'.
+  // camera change is the caller's to apply. Errors are the solvers', and
+  // kInvalidArgument for a source that offered poses before.
   Result<void> OfferCommand(std::string_view source, const PoseCommand& command, double t_s);
 
   const Pose& pose() const { return pose_; }
@@ -105,7 +109,7 @@ class PoseMixer {
   };
 
   PoseMixer(const Skeleton& skeleton, MixConfig config);
-  Source& SourceNamed(std::string_view name, bool is_ik);
+  Result<Source*> SourceNamed(std::string_view name, bool is_ik);
   void PickOwners(double t_s);
   Result<void> Rebuild();
 

@@ -6,6 +6,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cstring>
@@ -16,6 +17,7 @@ namespace {
 constexpr std::string_view kScheme = "tuio:";
 // The largest UDP payload; TUIO bundles are far smaller.
 constexpr size_t kMaxDatagram = 65536;
+constexpr int kMaxDatagramsPerPoll = 256;
 
 std::string Errno(const char* what) { return std::string(what) + ": " + std::strerror(errno); }
 
@@ -103,13 +105,15 @@ std::string TuioListener::address() const {
 Result<std::vector<TuioFrame>> TuioListener::Poll(std::chrono::milliseconds timeout) {
   std::vector<TuioFrame> frames;
   pollfd p{fd_, POLLIN, 0};
-  const int ready = poll(&p, 1, static_cast<int>(std::max<int64_t>(0, timeout.count())));
+  const int ready = poll(&p, 1, static_cast<int>(std::clamp<int64_t>(timeout.count(), 0, 60000)));
   if (ready < 0) {
     if (errno == EINTR) return frames;
     return Fail(ErrorCode::kIo, Errno("TUIO: poll"));
   }
   if (ready == 0) return frames;
-  for (;;) {
+  // At most kMaxDatagramsPerPoll, so a flood cannot keep the caller from
+  // its deadline or Ctrl-C; the rest waits for the next call.
+  for (int k = 0; k < kMaxDatagramsPerPoll; ++k) {
     sockaddr_in from{};
     socklen_t from_len = sizeof from;
     const ssize_t n = recvfrom(fd_, buffer_.data(), buffer_.size(), 0,

@@ -64,11 +64,14 @@ class TuioListener {
   std::string address() const;
   uint16_t port() const { return port_; }
 
-  // Waits up to `timeout` for a datagram, then reads every datagram that
-  // is waiting; returns the frames they completed (possibly none).
+  // Waits up to `timeout` (at most a minute) for a datagram, then reads the
+  // datagrams waiting, at most 256; returns the frames they completed
+  // (possibly none).
   Result<std::vector<TuioFrame>> Poll(std::chrono::milliseconds timeout);
 
   const TuioDecoder& decoder() const { return decoder_; }
+  // TuioDecoder::Merged: a frame of every source's cursors.
+  TouchFrame Merged(const TuioFrame& frame) { return decoder_.Merged(frame); }
   const TuioListenerStats& stats() const { return stats_; }
 
  private:

@@ -81,7 +81,9 @@ std::string Kind(const YAML::Node& n) {
 
 class Reader {
  public:
-  Reader(const std::string& file, int64_t skipped) : file_(file), skipped_(skipped) {}
+  // `text_bytes`: the size of the text, which bounds the work (see Spend).
+  Reader(const std::string& file, int64_t skipped, size_t text_bytes)
+      : file_(file), skipped_(skipped), budget_(static_cast<int64_t>(text_bytes)) {}
 
   Result<LibinputRecording> Run(const YAML::Node& root, std::optional<size_t> device_index) {
     if (!root.IsMap()) {
@@ -124,6 +126,7 @@ class Reader {
     }
     std::vector<std::pair<std::string, EvemuRecording>> parsed;
     for (size_t i = 0; i < devices->size(); ++i) {
+      if (auto ok = Spend((*devices)[i]); !ok) return Fail(ok.error());
       auto d = Device((*devices)[i], "devices[" + std::to_string(i) + "]");
       if (!d) return Fail(d.error());
       parsed.push_back(std::move(*d));
@@ -388,6 +391,7 @@ class Reader {
     int64_t first_us = 0, last_us = 0;
     for (size_t i = 0; i < events.size(); ++i) {
       const YAML::Node item = events[i];
+      if (auto ok = Spend(item); !ok) return Fail(ok.error());
       const std::string ip = path + "[" + std::to_string(i) + "]";
       if (!item.IsMap()) {
         return FailAt(item, ip + ": expected a mapping like '- evdev: [...]', found " +
@@ -401,6 +405,7 @@ class Reader {
       if (auto l = List(f, fp); !l) return Fail(l.error());
       for (size_t k = 0; k < f.size(); ++k) {
         const YAML::Node e = f[k];
+        if (auto ok = Spend(e); !ok) return Fail(ok.error());
         const std::string ep = fp + "[" + std::to_string(k) + "]";
         if (!e.IsSequence() || e.size() != 5) {
           return FailAt(e, ep + ": expected an event [sec, usec, type, code, value], found " +
@@ -434,8 +439,20 @@ class Reader {
     return {};
   }
 
+  // Every device, frame and event read costs one unit of a budget of one
+  // per byte of text. Written out, each takes more than a byte, so only
+  // YAML aliases (*name, a node repeated without being written again) can
+  // exhaust it: 1 MB of nested aliases would otherwise stand for 10^10
+  // events.
+  Result<void> Spend(const YAML::Node& n) {
+    if (--budget_ >= 0) return {};
+    return FailAt(n, "more devices, frames and events than the text can hold: YAML aliases "
+                     "(*name) repeat them; a libinput recording writes each one out");
+  }
+
   const std::string& file_;
   int64_t skipped_ = 0;  // bytes before what yaml-cpp saw (a byte-order mark)
+  int64_t budget_ = 0;
   std::vector<std::pair<YAML::Node, YAML::Mark>> null_values_;  // looked-up empty values
 };
 
@@ -509,7 +526,7 @@ Result<LibinputRecording> ParseLibinputRecording(std::string_view text,
     text.remove_prefix(3);
     skipped = 3;
   }
-  Reader reader(file_for_errors, skipped);
+  Reader reader(file_for_errors, skipped, text.size());
   if (const size_t bad = FirstNonUtf8(text); bad != std::string_view::npos) {
     Error e{ErrorCode::kParse, "", file_for_errors, 0, 0, -1, {}};
     char buf[8];

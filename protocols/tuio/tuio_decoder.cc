@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
 
 namespace pb {
 namespace {
@@ -53,12 +54,51 @@ void TuioDecoder::Bad(const OscMessage& m, const std::string& what) {
   stats_.last_error = m.path + cmd + " (packet byte " + std::to_string(m.byte_offset) + "): " + what;
 }
 
+bool TuioDecoder::EvictIdleSource(int64_t time_us, std::vector<TuioFrame>* out) {
+  auto idle = sources_.end();
+  for (auto it = sources_.begin(); it != sources_.end(); ++it) {
+    if (time_us - it->second.last_heard_us < kTuioIdleSourceUs) continue;
+    if (idle == sources_.end() || it->second.last_heard_us < idle->second.last_heard_us) idle = it;
+  }
+  if (idle == sources_.end()) return false;
+  Source& s = idle->second;
+  if (!s.cursors.empty()) {
+    // Its cursors end, in a last frame of its own.
+    TuioFrame last;
+    last.source = s.name;
+    last.fseq = s.last_fseq;
+    last.frame.time_us = time_us;
+    last.frame.index = s.frames;
+    for (const auto& [sid, c] : s.cursors) last.frame.ended.push_back(c.id);
+    ++stats_.frames;
+    out->push_back(std::move(last));
+  }
+  ++stats_.sources_dropped;
+  sources_.erase(idle);
+  return true;
+}
+
+TouchFrame TuioDecoder::Merged(const TuioFrame& frame) {
+  TouchFrame m;
+  m.time_us = frame.frame.time_us;
+  m.index = merged_frames_++;
+  m.began = frame.frame.began;
+  m.ended = frame.frame.ended;
+  for (const auto& [name, s] : sources_) {
+    m.contacts.insert(m.contacts.end(), s.last_contacts.begin(), s.last_contacts.end());
+  }
+  std::sort(m.contacts.begin(), m.contacts.end(),
+            [](const TouchContact& a, const TouchContact& b) { return a.id < b.id; });
+  m.btn_touch = !m.contacts.empty();
+  return m;
+}
+
 TuioDecoder::Source& TuioDecoder::SourceNamed(std::string_view name) {
   auto it = sources_.find(name);
   if (it != sources_.end()) return it->second;
   Source& s = sources_[std::string(name)];
   s.name = std::string(name);
-  s.order = static_cast<int64_t>(sources_.size());
+  s.order = next_order_++;
   return s;
 }
 
@@ -68,6 +108,7 @@ std::vector<TuioFrame> TuioDecoder::FeedPacket(std::span<const OscMessage> messa
   std::vector<TuioFrame> out;
   // A source message names the source of the rest of its bundle only.
   Source* current = nullptr;
+  rejected_ = false;
   for (const OscMessage& m : messages) Feed(m, &current, sender, time_us, &out);
   return out;
 }
@@ -88,9 +129,20 @@ void TuioDecoder::Feed(const OscMessage& m, Source** current, std::string_view s
       cmd == "source" && m.args.size() >= 2 && m.args[1].is_string() ? std::string_view(m.args[1].s)
       : *current ? std::string_view((*current)->name)
                  : sender;
-  if (!sources_.contains(name) && sources_.size() >= kTuioMaxSources) {
-    Bad(m, "more than " + std::to_string(kTuioMaxSources) + " TUIO sources; '" +
-               std::string(name) + "' is ignored");
+  if (!sources_.contains(name) && sources_.size() >= kTuioMaxSources &&
+      !EvictIdleSource(time_us, out)) {
+    Bad(m, "more than " + std::to_string(kTuioMaxSources) + " TUIO sources heard within " +
+               std::to_string(kTuioIdleSourceUs / 1000000) + " s; '" + std::string(name) +
+               "' is ignored");
+    if (cmd == "source") {
+      *current = nullptr;
+      rejected_ = true;
+    }
+    return;
+  }
+  if (cmd != "source" && rejected_ && !*current) {
+    // The rest of a bundle whose source was refused: not the sender's.
+    ++stats_.bad_messages;
     return;
   }
   if (cmd == "source") {
@@ -99,10 +151,12 @@ void TuioDecoder::Feed(const OscMessage& m, Source** current, std::string_view s
       return;
     }
     *current = &SourceNamed(name);
+    (*current)->last_heard_us = time_us;
     return;
   }
   Source& s = SourceNamed(name);
   *current = &s;
+  s.last_heard_us = time_us;
   if (cmd == "alive") {
     if (m.args.size() - 1 > kTuioMaxCursors) {
       Bad(m, std::to_string(m.args.size() - 1) + " cursors alive, more than the " +
@@ -180,21 +234,31 @@ std::optional<TuioFrame> TuioDecoder::Commit(Source& s, int32_t fseq, int64_t ti
   f.time_us = time_us;
   f.index = s.frames++;
   if (!alive) {
-    // No alive message: nothing lifted; the sets name the cursors.
+    // No alive message: nothing lifted; the sets name the cursors, up to
+    // kTuioMaxCursors down at once.
     alive.emplace();
     for (const auto& [sid, c] : s.cursors) alive->push_back(sid);
     for (const auto& [sid, p] : sets) {
-      if (!s.cursors.contains(sid)) alive->push_back(sid);
+      if (s.cursors.contains(sid)) continue;
+      if (alive->size() >= kTuioMaxCursors) {
+        ++stats_.bad_messages;
+        stats_.last_error = "/tuio/2Dcur set: source '" + s.name + "' would have more than " +
+                            std::to_string(kTuioMaxCursors) + " cursors down; new ones ignored";
+        break;
+      }
+      alive->push_back(sid);
     }
   }
+  const std::set<int32_t> alive_set(alive->begin(), alive->end());
   for (auto it = s.cursors.begin(); it != s.cursors.end();) {
-    if (std::find(alive->begin(), alive->end(), it->first) == alive->end()) {
+    if (!alive_set.contains(it->first)) {
       f.ended.push_back(it->second.id);
       it = s.cursors.erase(it);
     } else {
       ++it;
     }
   }
+  std::set<int32_t> listed;
   for (int32_t sid : *alive) {
     auto set = sets.find(sid);
     auto cur = s.cursors.find(sid);
@@ -208,10 +272,7 @@ std::optional<TuioFrame> TuioDecoder::Commit(Source& s, int32_t fseq, int64_t ti
       cur->second.x = set->second.first;
       cur->second.y = set->second.second;
     }
-    if (std::any_of(f.contacts.begin(), f.contacts.end(),
-                    [&](const TouchContact& c) { return c.id == cur->second.id; })) {
-      continue;  // a session id listed twice
-    }
+    if (!listed.insert(sid).second) continue;  // a session id listed twice
     TouchContact c;
     c.id = cur->second.id;
     c.x = cur->second.x;
@@ -219,6 +280,7 @@ std::optional<TuioFrame> TuioDecoder::Commit(Source& s, int32_t fseq, int64_t ti
     f.contacts.push_back(c);
   }
   f.btn_touch = !f.contacts.empty();
+  s.last_contacts = f.contacts;
   ++stats_.frames;
   stats_.max_concurrent = std::max(stats_.max_concurrent, static_cast<int>(f.contacts.size()));
   return out;

@@ -17,7 +17,11 @@
 //
 // Sources: each TUIO source (the `source` message; without one, the sender's
 // address) is its own stream, with its own frames and fseq. Contact ids are
-// unique across all of them and never reused.
+// unique across all of them and never reused. A source not heard for
+// kTuioIdleSourceUs gives way to a new one when kTuioMaxSources are
+// known: its cursors end in a last frame of its own. Merged() gives the
+// cursors of every source on one surface, for a consumer (the gestures)
+// that wants one stream.
 //
 // Frames are TouchFrames (protocols/evdev/mt_frame_assembler.h), so the
 // gestures take them as they take a touchscreen's; axes() gives their
@@ -57,6 +61,7 @@ inline constexpr double kTuioMaxSurfaceMm = 100000.0;
 // bad messages.
 inline constexpr size_t kTuioMaxSources = 64;
 inline constexpr size_t kTuioMaxCursors = 256;
+inline constexpr int64_t kTuioIdleSourceUs = 5'000'000;
 
 struct TuioFrame {
   std::string source;  // the source message's "name@address", else the sender
@@ -72,6 +77,7 @@ struct TuioStats {
   int64_t other_messages = 0;    // other profiles and commands, ignored
   int64_t bad_messages = 0;      // malformed 2Dcur messages, skipped
   int64_t contacts = 0;          // cursors begun
+  int64_t sources_dropped = 0;   // idle sources that gave way to new ones
   int max_concurrent = 0;
   std::string last_error;        // what the last bad message was
 };
@@ -92,8 +98,13 @@ class TuioDecoder {
   std::vector<TuioFrame> FeedPacket(std::span<const OscMessage> messages,
                                     std::string_view sender, int64_t time_us);
 
+  // `frame` (just returned by FeedPacket) as one frame of all sources: its
+  // began and ended, and the cursors every source has down now, by id.
+  // Its index counts merged frames.
+  TouchFrame Merged(const TuioFrame& frame);
+
   const TuioStats& stats() const { return stats_; }
-  // The sources heard so far, in the order they were first heard.
+  // The sources known now, in the order they were first heard.
   std::vector<std::string> sources() const;
 
  private:
@@ -109,11 +120,14 @@ class TuioDecoder {
     std::map<int32_t, std::pair<int32_t, int32_t>> sets;  // this frame's positions
     int32_t last_fseq = 0;
     int64_t frames = 0;
+    int64_t last_heard_us = 0;
+    std::vector<TouchContact> last_contacts;  // its latest frame's
   };
 
   void Feed(const OscMessage& m, Source** current, std::string_view sender, int64_t time_us,
             std::vector<TuioFrame>* out);
   Source& SourceNamed(std::string_view name);
+  bool EvictIdleSource(int64_t time_us, std::vector<TuioFrame>* out);
   void Bad(const OscMessage& m, const std::string& what);
   std::optional<TuioFrame> Commit(Source& s, int32_t fseq, int64_t time_us);
   static int32_t Scale(double v, int32_t maximum);
@@ -121,6 +135,9 @@ class TuioDecoder {
   TouchAxes axes_;
   std::map<std::string, Source, std::less<>> sources_;
   int64_t next_id_ = 0;
+  int64_t merged_frames_ = 0;
+  int64_t next_order_ = 0;
+  bool rejected_ = false;  // this packet's source message was refused
   TuioStats stats_;
 };
 

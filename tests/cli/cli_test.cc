@@ -355,6 +355,7 @@ TEST(CliErrors, BadInputGetsOneClearLineAndANonZeroExit) {
       {{"replay", "evdev:/dev/null"}, 1, "/dev/null: not an evdev input device"},
       {{"replay", "evdev:/dev/input/event0", "--fast"}, 2, "--fast is not for a live touch source"},
       {{"replay", kExample, "--grab"}, 2, "are for live touch input"},
+      {{"replay", "touch.evemu", "--touch", "other.evemu"}, 2, "is a touch recording"},
       {{"record", "--device", "evdev:/dev/null", "-o", "/tmp/pb-never.evemu", "--duration", "1"}, 1,
        "/dev/null: not an evdev input device"},
       {{"sample", testing::SourcePath("examples/gestures.anvil"), "--track", "gesture",

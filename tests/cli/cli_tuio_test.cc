@@ -184,7 +184,7 @@ TEST(CliTuio, RejectsBadOptionsAndReportsABusyPort) {
   EXPECT_NE(r.err.find("not an IPv4 address"), std::string::npos) << r.err;
   r = RunCli({"replay", "recording.evemu", "--duration", "2"});
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("are for live touch input"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--duration is for live touch input"), std::string::npos) << r.err;
   auto busy = TuioListener::Open(TuioEndpoint{"127.0.0.1", 0});
   ASSERT_TRUE(busy);
   r = RunCli({"replay", "tuio:udp://127.0.0.1:" + std::to_string((*busy)->port()), "--duration",

@@ -274,6 +274,44 @@ TEST(EvdevTouchDevice, ListsNothingWhereThereAreNoInputDevices) {
       << scan->unreadable[0];
 }
 
+TEST(EvdevTouchState, FingersAlreadyDownBecomeAFirstFrame) {
+  auto dev = LibevdevFromInfo(Screen());
+  ASSERT_TRUE(dev) << dev.error().ToString();
+  EXPECT_TRUE(TouchStateEvents(dev->get()).empty()) << "no finger down";
+  ASSERT_EQ(libevdev_set_slot_value(dev->get(), 2, ABS_MT_TRACKING_ID, 40), 0);
+  ASSERT_EQ(libevdev_set_slot_value(dev->get(), 2, ABS_MT_POSITION_X, 1234), 0);
+  ASSERT_EQ(libevdev_set_slot_value(dev->get(), 2, ABS_MT_POSITION_Y, 567), 0);
+  const auto events = TouchStateEvents(dev->get());
+  ASSERT_FALSE(events.empty());
+  MtFrameAssembler a(InfoFromLibevdev(dev->get()));
+  std::vector<TouchFrame> frames;
+  for (const EvdevEvent& e : events) {
+    if (auto f = a.Feed(e)) frames.push_back(*f);
+  }
+  ASSERT_EQ(frames.size(), 1u);
+  ASSERT_EQ(frames[0].contacts.size(), 1u);
+  EXPECT_EQ(frames[0].contacts[0].slot, 2);
+  EXPECT_EQ(frames[0].contacts[0].x, 1234);
+  EXPECT_EQ(frames[0].contacts[0].y, 567);
+  // A later move of that finger, sent as a change only, moves that contact.
+  a.Feed(EvdevEvent{1000, EV_ABS, ABS_MT_SLOT, 2});
+  a.Feed(EvdevEvent{1000, EV_ABS, ABS_MT_POSITION_X, 1300});
+  auto moved = a.Feed(EvdevEvent{1000, EV_SYN, SYN_REPORT, 0});
+  ASSERT_TRUE(moved);
+  ASSERT_EQ(moved->contacts.size(), 1u);
+  EXPECT_EQ(moved->contacts[0].x, 1300);
+}
+
+TEST(EvdevThroughLibevdev, RefusesASlotRangeLibevdevWouldAllocateForever) {
+  EvdevDeviceInfo info = Screen();
+  info.abs[ABS_MT_SLOT].maximum = 100'000'000;
+  auto r = ThroughLibevdev(info);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ErrorCode::kOutOfRange);
+  EXPECT_NE(r.error().message.find("ABS_MT_SLOT range 0..100000000"), std::string::npos)
+      << r.error().message;
+}
+
 TEST(EvdevUri, ParsesNodes) {
   EXPECT_TRUE(IsEvdevUri("evdev:/dev/input/event3"));
   EXPECT_TRUE(IsEvdevUri("/dev/input/event3"));

@@ -71,7 +71,7 @@ TEST_F(PoseMixerTest, OwnershipGivesEachRegionToItsOwnerOnly) {
   c.default_owner = "puppet";
   auto m = PoseMixer::Create(skel_, c);
   ASSERT_TRUE(m);
-  m->OfferPose("puppet", Puppet(45.0), 0.0);
+  ASSERT_TRUE(m->OfferPose("puppet", Puppet(45.0), 0.0));
   EXPECT_NEAR(ElbowDeg(m->pose()), 0.0, 1e-9) << "the puppet does not own the left arm";
   ASSERT_TRUE(m->OfferCommand("touch", Grab(target_), 0.01));
   EXPECT_LT((Hand(m->pose()) - target_).norm(), 1e-5);
@@ -100,11 +100,11 @@ TEST_F(PoseMixerTest, AHeldHandStaysPutWhileThePuppetBendsTheTorso) {
   c.default_owner = "puppet";
   auto m = PoseMixer::Create(skel_, c);
   ASSERT_TRUE(m);
-  m->OfferPose("puppet", Puppet(0.0), 0.0);
+  ASSERT_TRUE(m->OfferPose("puppet", Puppet(0.0), 0.0));
   ASSERT_TRUE(m->OfferCommand("touch", Grab(target_), 0.01));
   // The annotator leans the puppet's chest forward 15 degrees; no new
   // touch frame comes (the finger is still), yet the hand stays on target.
-  m->OfferPose("puppet", Puppet(0.0, 15.0), 0.02);
+  ASSERT_TRUE(m->OfferPose("puppet", Puppet(0.0, 15.0), 0.02));
   EXPECT_LT((Hand(m->pose()) - target_).norm(), 1e-5);
   // The shoulder did move with the chest, so the arm was solved again.
   Pose leaned_only = Puppet(0.0, 15.0);
@@ -116,25 +116,25 @@ TEST_F(PoseMixerTest, TheLastWriterWinsAndAStillPuppetTakesNothingBack) {
   c.rule = MixRule::kLastWriter;
   auto m = PoseMixer::Create(skel_, c);
   ASSERT_TRUE(m);
-  m->OfferPose("puppet", Puppet(20.0), 0.0);
+  ASSERT_TRUE(m->OfferPose("puppet", Puppet(20.0), 0.0));
   EXPECT_EQ(m->owner("l_arm"), "puppet");
   EXPECT_NEAR(ElbowDeg(m->pose()), 20.0, 1e-9);
   ASSERT_TRUE(m->OfferCommand("touch", Grab(target_), 0.1));
   EXPECT_EQ(m->owner("l_arm"), "touch");
   // The puppet keeps streaming the same pose: it moved nothing.
-  for (int k = 1; k <= 10; ++k) m->OfferPose("puppet", Puppet(20.0), 0.1 + 0.01 * k);
+  for (int k = 1; k <= 10; ++k) ASSERT_TRUE(m->OfferPose("puppet", Puppet(20.0), 0.1 + 0.01 * k));
   EXPECT_EQ(m->owner("l_arm"), "touch");
   EXPECT_LT((Hand(m->pose()) - target_).norm(), 1e-5);
   // The finger lifts: the hand stays where it was put.
   ASSERT_TRUE(m->OfferCommand("touch", PoseCommand{}, 0.3));
-  m->OfferPose("puppet", Puppet(20.0), 0.31);
+  ASSERT_TRUE(m->OfferPose("puppet", Puppet(20.0), 0.31));
   EXPECT_LT((Hand(m->pose()) - target_).norm(), 1e-5);
   // The annotator bends the puppet's elbow slowly, 0.1 degree a frame:
   // under the 0.5 degree threshold per frame, but it adds up.
   int frames = 0;
   while (m->owner("l_arm") != "puppet" && frames < 20) {
     ++frames;
-    m->OfferPose("puppet", Puppet(20.0 + 0.1 * frames), 0.31 + 0.01 * frames);
+    ASSERT_TRUE(m->OfferPose("puppet", Puppet(20.0 + 0.1 * frames), 0.31 + 0.01 * frames));
   }
   EXPECT_EQ(m->owner("l_arm"), "puppet");
   EXPECT_EQ(frames, 5);  // 0.5 degrees moved passes the 0.0087 rad (0.4985 degree) threshold
@@ -151,20 +151,33 @@ TEST_F(PoseMixerTest, PriorityLetsTheHigherSourceHoldARegionWhileItIsActive) {
   auto m = PoseMixer::Create(skel_, c);
   ASSERT_TRUE(m);
   // The puppet's arm is moving: the touch cannot take it.
-  for (int k = 0; k <= 10; ++k) m->OfferPose("puppet", Puppet(20.0 + k), 0.01 * k);
+  for (int k = 0; k <= 10; ++k) ASSERT_TRUE(m->OfferPose("puppet", Puppet(20.0 + k), 0.01 * k));
   ASSERT_TRUE(m->OfferCommand("touch", Grab(target_), 0.1));
   EXPECT_EQ(m->owner("l_arm"), "puppet");
   EXPECT_NEAR(ElbowDeg(m->pose()), 30.0, 1e-9);
   // Held still for longer than hold_s, the puppet is no longer active on
   // the arm, and the finger (still down) gets it.
-  m->OfferPose("puppet", Puppet(30.0), 0.7);
+  ASSERT_TRUE(m->OfferPose("puppet", Puppet(30.0), 0.7));
   ASSERT_TRUE(m->OfferCommand("touch", Grab(target_), 0.71));
   EXPECT_EQ(m->owner("l_arm"), "touch");
   EXPECT_LT((Hand(m->pose()) - target_).norm(), 1e-5);
   // The puppet moves again: being higher, it takes the arm back at once.
-  m->OfferPose("puppet", Puppet(35.0), 0.8);
+  ASSERT_TRUE(m->OfferPose("puppet", Puppet(35.0), 0.8));
   EXPECT_EQ(m->owner("l_arm"), "puppet");
   EXPECT_NEAR(ElbowDeg(m->pose()), 35.0, 1e-9);
+}
+
+TEST_F(PoseMixerTest, RefusesPosesOfAnotherSizeAndSourcesThatChangeKind) {
+  auto m = PoseMixer::Create(skel_, {});
+  ASSERT_TRUE(m);
+  auto r = m->OfferPose("puppet", Pose{}, 0.0);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("has 0 joints; the skeleton has 17"), std::string::npos)
+      << r.error().message;
+  ASSERT_TRUE(m->OfferPose("puppet", Puppet(10.0), 0.0));
+  auto c = m->OfferCommand("puppet", Grab(target_), 0.1);
+  ASSERT_FALSE(c);
+  EXPECT_EQ(c.error().code, ErrorCode::kInvalidArgument);
 }
 
 TEST_F(PoseMixerTest, RefusesTargetsForChainsTheSkeletonLacks) {

@@ -10,6 +10,7 @@
 #include <set>
 #include <string_view>
 
+#include "devices/evdev_touch_device.h"
 #include "protocols/evdev/evemu_recording.h"
 #include "protocols/evdev/mt_frame_assembler.h"
 
@@ -26,6 +27,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   auto back = pb::ParseEvemu(pb::SerializeEvemu(*rec), "rewritten.evemu");
   if (!back || back->device != rec->device || back->events != rec->events) std::abort();
+
+  // The description as the evdev backend reads it: through libevdev, which
+  // must not be handed a range it cannot hold.
+  (void)pb::ThroughLibevdev(rec->device);
 
   pb::MtFrameAssembler assembler(rec->device);
   std::set<int64_t> down;

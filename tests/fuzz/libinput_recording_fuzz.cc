@@ -13,6 +13,7 @@
 #include <set>
 #include <string_view>
 
+#include "devices/evdev_touch_device.h"
 #include "protocols/evdev/libinput_recording.h"
 #include "protocols/evdev/mt_frame_assembler.h"
 
@@ -42,6 +43,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     std::abort();
   }
 
+  (void)pb::ThroughLibevdev(rec->recording.device);  // as the replay describes it
   pb::MtFrameAssembler assembler(rec->recording.device);
   std::set<int64_t> down;
   int64_t frames = 0;

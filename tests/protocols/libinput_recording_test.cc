@@ -4,6 +4,8 @@
 #include <linux/input.h>
 
 #include <cstdio>
+#include <fstream>
+#include <iterator>
 #include <ostream>
 #include <sstream>
 #include <string>
@@ -428,6 +430,29 @@ TEST(ParseLibinputRecording, LocatesEveryError) {
   auto missing = LoadLibinputRecording("/no/such/recording.yml");
   ASSERT_FALSE(missing);
   EXPECT_NE(missing.error().ToString().find("/no/such/recording.yml"), std::string::npos);
+}
+
+TEST(ParseLibinputRecording, RefusesAliasesThatStandForMoreThanTheTextHolds) {
+  // The bundled example's device, then a frame anchored once and repeated
+  // by alias: each "- *f" is 8 bytes standing for a frame of 40 events.
+  std::ifstream in(testing::SourcePath("examples/two-finger-pinch.yml"));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_FALSE(text.empty());
+  std::string frame = "  - &f\n    evdev:\n";
+  for (int k = 0; k < 40; ++k) frame += "    - [  1,      0,   0,   0,       0]\n";
+  text += frame;
+  for (int k = 0; k < 2000; ++k) text += "  - *f\n";
+  auto r = ParseLibinputRecording(text, "bomb.yml");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("YAML aliases (*name) repeat them"), std::string::npos)
+      << r.error().ToString();
+  EXPECT_EQ(r.error().file, "bomb.yml");
+  EXPECT_GT(r.error().line, 0);
+  // The same frames written out parse.
+  std::string plain = text.substr(0, text.find("  - &f"));
+  for (int k = 0; k < 20; ++k) plain += "  - evdev:\n" + frame.substr(frame.find("    - ["));
+  auto ok = ParseLibinputRecording(plain, "plain.yml");
+  EXPECT_TRUE(ok) << ok.error().ToString();
 }
 
 TEST(ParseLibinputRecording, RejectsTextThatIsNotUtf8AndSkipsAByteOrderMark) {

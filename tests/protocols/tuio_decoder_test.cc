@@ -314,5 +314,66 @@ TEST(TuioDecoder, BoundsWhatAHostileSenderCanMakeItHold) {
   EXPECT_NE(crowd.stats().last_error.find("257 cursors alive"), std::string::npos);
 }
 
+TEST(TuioDecoder, BoundsCursorsEvenWithoutAliveMessages) {
+  TuioDecoder d;
+  for (int32_t packet = 0; packet < 3; ++packet) {
+    TuioBundle b;
+    for (int32_t k = 0; k < 200; ++k) b.Set({packet * 1000 + k, 0.5f, 0.5f});
+    b.Fseq(packet + 1);
+    auto frames = Feed(&d, b.Bytes());
+    ASSERT_EQ(frames.size(), 1u);
+    EXPECT_LE(frames[0].frame.contacts.size(), kTuioMaxCursors);
+  }
+  EXPECT_EQ(d.stats().max_concurrent, static_cast<int>(kTuioMaxCursors));
+  EXPECT_NE(d.stats().last_error.find("more than 256 cursors down"), std::string::npos)
+      << d.stats().last_error;
+}
+
+TEST(TuioDecoder, AnIdleSourceGivesWayAndItsCursorsEnd) {
+  TuioDecoder d;
+  int64_t first_id = -1;
+  for (size_t k = 0; k < kTuioMaxSources; ++k) {
+    auto f = Feed(&d, TuioFrameBytes({1}, {{1, 0.5f, 0.5f}}, 1, "s" + std::to_string(k)),
+                  static_cast<int64_t>(k) * 1000);
+    ASSERT_EQ(f.size(), 1u);
+    if (k == 0) first_id = f[0].frame.began[0];
+  }
+  // Within 5 s of them, a new source is refused, and so is the rest of its
+  // bundle (not charged to the sender).
+  EXPECT_TRUE(Feed(&d, TuioFrameBytes({1}, {{1, 0.5f, 0.5f}}, 1, "late"), 1'000'000).empty());
+  EXPECT_EQ(d.sources().size(), kTuioMaxSources);
+  // Six seconds on, the longest-idle source (s0) gives way: its cursor ends
+  // in a last frame, then the new source's frame follows.
+  // Everyone else spoke at 5.5 s.
+  for (size_t k = 1; k < kTuioMaxSources; ++k) {
+    Feed(&d, TuioFrameBytes({1}, {}, 2, "s" + std::to_string(k)), 5'500'000);
+  }
+  auto frames = Feed(&d, TuioFrameBytes({1}, {{1, 0.5f, 0.5f}}, 1, "new"), 6'000'000);
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_EQ(frames[0].source, "s0");
+  EXPECT_EQ(frames[0].frame.ended, std::vector<int64_t>{first_id});
+  EXPECT_EQ(frames[1].source, "new");
+  EXPECT_EQ(d.stats().sources_dropped, 1);
+  EXPECT_EQ(d.sources().back(), "new");
+}
+
+TEST(TuioDecoder, MergedFramesHoldTheCursorsOfEverySource) {
+  TuioDecoder d;
+  auto a = One(&d, TuioFrameBytes({1}, {{1, 0.1f, 0.1f}}, 1, "a@1"));
+  auto b = One(&d, TuioFrameBytes({1}, {{1, 0.9f, 0.9f}}, 1, "b@2"));
+  TouchFrame m = d.Merged(b);
+  ASSERT_EQ(m.contacts.size(), 2u);
+  EXPECT_EQ(m.contacts[0].id, a.frame.contacts[0].id);
+  EXPECT_EQ(m.contacts[1].id, b.frame.contacts[0].id);
+  EXPECT_EQ(m.began, b.frame.began);
+  EXPECT_EQ(m.index, 0);
+  auto a2 = One(&d, TuioFrameBytes({}, {}, 2, "a@1"));
+  TouchFrame m2 = d.Merged(a2);
+  ASSERT_EQ(m2.contacts.size(), 1u);  // b's finger is still down
+  EXPECT_EQ(m2.contacts[0].id, b.frame.contacts[0].id);
+  EXPECT_EQ(m2.ended, a2.frame.ended);
+  EXPECT_EQ(m2.index, 1);
+}
+
 }  // namespace
 }  // namespace pb
