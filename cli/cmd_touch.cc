@@ -455,7 +455,7 @@ int ListenTuio(const std::string& uri, const Args& args, std::ostream& out, std:
       // The gestures see one surface: every source's fingers together (one
       // source's frame alone would lift the others' fingers).
       auto done = args.Has("--gestures")
-                      ? sink->Frame(l.Merged(f), l.decoder().axes(), out)
+                      ? sink->Frame(f.merged, l.decoder().axes(), out)
                       : sink->Frame(f.frame, l.decoder().axes(), out, &f.source, true);
       if (!done) {
         err << "posebridge replay: TUIO " << f.source << ": frame " << f.frame.index << ": "
@@ -720,7 +720,7 @@ Result<const Pose*> TouchMix::Puppet(const Pose& pose, double t_s) {
     if (tuio_) {
       auto got = tuio_->Poll(std::chrono::milliseconds(0));
       if (!got) return Fail(got.error());
-      for (const TuioFrame& f : *got) frames.push_back(tuio_->Merged(f));
+      for (TuioFrame& f : *got) frames.push_back(std::move(f.merged));
     } else {
       auto got = evdev_->Poll(std::chrono::milliseconds(0));
       if (!got) return Fail(got.error());

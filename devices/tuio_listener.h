@@ -70,8 +70,6 @@ class TuioListener {
   Result<std::vector<TuioFrame>> Poll(std::chrono::milliseconds timeout);
 
   const TuioDecoder& decoder() const { return decoder_; }
-  // TuioDecoder::Merged: a frame of every source's cursors.
-  TouchFrame Merged(const TuioFrame& frame) { return decoder_.Merged(frame); }
   const TuioListenerStats& stats() const { return stats_; }
 
  private:

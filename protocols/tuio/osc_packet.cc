@@ -57,15 +57,29 @@ Result<OscMessage> ParseMessage(std::span<const uint8_t> bytes, int64_t offset) 
   for (int k = 0; k < argc; ++k) {
     OscArg a;
     a.type = types[k];
-    const lo_arg* v = argv[k];
+    // liblo's argv points into its packed copy of the message: 4-byte
+    // aligned at best, so the values are copied out, never read through
+    // lo_arg (an 8-byte aligned union).
+    const auto* v = reinterpret_cast<const unsigned char*>(argv[k]);
+    const auto load = [v](auto* value) { std::memcpy(value, v, sizeof *value); };
     switch (a.type) {
-      case LO_INT32: a.i = v->i; break;
-      case LO_INT64: a.i = v->h; break;
-      case LO_CHAR: a.i = static_cast<int64_t>(v->c); break;
-      case LO_FLOAT: a.d = static_cast<double>(v->f); break;
-      case LO_DOUBLE: a.d = v->d; break;
+      case LO_INT32: {
+        int32_t i = 0;
+        load(&i);
+        a.i = i;
+        break;
+      }
+      case LO_INT64: load(&a.i); break;
+      case LO_CHAR: a.i = static_cast<int64_t>(v[0]); break;
+      case LO_FLOAT: {
+        float f = 0.0f;
+        load(&f);
+        a.d = static_cast<double>(f);
+        break;
+      }
+      case LO_DOUBLE: load(&a.d); break;
       case LO_STRING:
-      case LO_SYMBOL: a.s = &v->s; break;
+      case LO_SYMBOL: a.s = reinterpret_cast<const char*>(v); break;
       case LO_TRUE: a.i = 1; break;
       case LO_FALSE: a.i = 0; break;
       default: break;  // blob, MIDI, time tag, nil, infinitum: the tag only

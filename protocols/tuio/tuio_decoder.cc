@@ -71,6 +71,8 @@ bool TuioDecoder::EvictIdleSource(int64_t time_us, std::vector<TuioFrame>* out) 
     last.frame.index = s.frames;
     for (const auto& [sid, c] : s.cursors) last.frame.ended.push_back(c.id);
     ++stats_.frames;
+    s.last_contacts.clear();
+    Merge(&last);
     out->push_back(std::move(last));
   }
   ++stats_.sources_dropped;
@@ -78,19 +80,19 @@ bool TuioDecoder::EvictIdleSource(int64_t time_us, std::vector<TuioFrame>* out) 
   return true;
 }
 
-TouchFrame TuioDecoder::Merged(const TuioFrame& frame) {
-  TouchFrame m;
-  m.time_us = frame.frame.time_us;
+void TuioDecoder::Merge(TuioFrame* frame) {
+  TouchFrame& m = frame->merged;
+  m.time_us = frame->frame.time_us;
   m.index = merged_frames_++;
-  m.began = frame.frame.began;
-  m.ended = frame.frame.ended;
+  m.began = frame->frame.began;
+  m.ended = frame->frame.ended;
+  m.contacts.clear();
   for (const auto& [name, s] : sources_) {
     m.contacts.insert(m.contacts.end(), s.last_contacts.begin(), s.last_contacts.end());
   }
   std::sort(m.contacts.begin(), m.contacts.end(),
             [](const TouchContact& a, const TouchContact& b) { return a.id < b.id; });
   m.btn_touch = !m.contacts.empty();
-  return m;
 }
 
 TuioDecoder::Source& TuioDecoder::SourceNamed(std::string_view name) {
@@ -283,6 +285,7 @@ std::optional<TuioFrame> TuioDecoder::Commit(Source& s, int32_t fseq, int64_t ti
   s.last_contacts = f.contacts;
   ++stats_.frames;
   stats_.max_concurrent = std::max(stats_.max_concurrent, static_cast<int>(f.contacts.size()));
+  Merge(&out);
   return out;
 }
 

@@ -19,8 +19,8 @@
 // address) is its own stream, with its own frames and fseq. Contact ids are
 // unique across all of them and never reused. A source not heard for
 // kTuioIdleSourceUs gives way to a new one when kTuioMaxSources are
-// known: its cursors end in a last frame of its own. Merged() gives the
-// cursors of every source on one surface, for a consumer (the gestures)
+// known: its cursors end in a last frame of its own. TuioFrame::merged has
+// every source's cursors on one surface, for a consumer (the gestures)
 // that wants one stream.
 //
 // Frames are TouchFrames (protocols/evdev/mt_frame_assembler.h), so the
@@ -67,6 +67,10 @@ struct TuioFrame {
   std::string source;  // the source message's "name@address", else the sender
   int32_t fseq = 0;
   TouchFrame frame;    // index counts this source's frames
+  // The same moment on one surface: this frame's began and ended, and the
+  // cursors every source had down then, by id; index counts all frames.
+  // For a consumer (the gestures) that wants one stream of every source.
+  TouchFrame merged;
 };
 
 struct TuioStats {
@@ -98,11 +102,6 @@ class TuioDecoder {
   std::vector<TuioFrame> FeedPacket(std::span<const OscMessage> messages,
                                     std::string_view sender, int64_t time_us);
 
-  // `frame` (just returned by FeedPacket) as one frame of all sources: its
-  // began and ended, and the cursors every source has down now, by id.
-  // Its index counts merged frames.
-  TouchFrame Merged(const TuioFrame& frame);
-
   const TuioStats& stats() const { return stats_; }
   // The sources known now, in the order they were first heard.
   std::vector<std::string> sources() const;
@@ -128,6 +127,7 @@ class TuioDecoder {
             std::vector<TuioFrame>* out);
   Source& SourceNamed(std::string_view name);
   bool EvictIdleSource(int64_t time_us, std::vector<TuioFrame>* out);
+  void Merge(TuioFrame* frame);
   void Bad(const OscMessage& m, const std::string& what);
   std::optional<TuioFrame> Commit(Source& s, int32_t fseq, int64_t time_us);
   static int32_t Scale(double v, int32_t maximum);

@@ -4,13 +4,12 @@
 #include <linux/input.h>
 
 #include <cstdio>
-#include <fstream>
-#include <iterator>
 #include <ostream>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "core/io/file.h"
 #include "protocols/evdev/mt_frame_assembler.h"
 #include "tests/helpers/test_data.h"
 
@@ -435,9 +434,9 @@ TEST(ParseLibinputRecording, LocatesEveryError) {
 TEST(ParseLibinputRecording, RefusesAliasesThatStandForMoreThanTheTextHolds) {
   // The bundled example's device, then a frame anchored once and repeated
   // by alias: each "- *f" is 8 bytes standing for a frame of 40 events.
-  std::ifstream in(testing::SourcePath("examples/two-finger-pinch.yml"));
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  ASSERT_FALSE(text.empty());
+  auto example = ReadFile(testing::SourcePath("examples/two-finger-pinch.yml"));
+  ASSERT_TRUE(example) << example.error().ToString();
+  std::string text = *example;
   std::string frame = "  - &f\n    evdev:\n";
   for (int k = 0; k < 40; ++k) frame += "    - [  1,      0,   0,   0,       0]\n";
   text += frame;

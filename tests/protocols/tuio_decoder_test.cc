@@ -361,18 +361,21 @@ TEST(TuioDecoder, MergedFramesHoldTheCursorsOfEverySource) {
   TuioDecoder d;
   auto a = One(&d, TuioFrameBytes({1}, {{1, 0.1f, 0.1f}}, 1, "a@1"));
   auto b = One(&d, TuioFrameBytes({1}, {{1, 0.9f, 0.9f}}, 1, "b@2"));
-  TouchFrame m = d.Merged(b);
+  const TouchFrame& m = b.merged;
   ASSERT_EQ(m.contacts.size(), 2u);
   EXPECT_EQ(m.contacts[0].id, a.frame.contacts[0].id);
   EXPECT_EQ(m.contacts[1].id, b.frame.contacts[0].id);
   EXPECT_EQ(m.began, b.frame.began);
-  EXPECT_EQ(m.index, 0);
+  EXPECT_EQ(m.index, 1);  // a's frame was merged frame 0
   auto a2 = One(&d, TuioFrameBytes({}, {}, 2, "a@1"));
-  TouchFrame m2 = d.Merged(a2);
+  const TouchFrame& m2 = a2.merged;
   ASSERT_EQ(m2.contacts.size(), 1u);  // b's finger is still down
   EXPECT_EQ(m2.contacts[0].id, b.frame.contacts[0].id);
   EXPECT_EQ(m2.ended, a2.frame.ended);
-  EXPECT_EQ(m2.index, 1);
+  EXPECT_EQ(m2.index, 2);
+  // Each merged frame is the moment it was made: a's first still shows
+  // only a's finger, b's not yet down.
+  EXPECT_EQ(a.merged.contacts.size(), 1u);
 }
 
 }  // namespace
