@@ -7,8 +7,12 @@
 #                        filter and FK, per frame; replay throughput
 #   pb_kinematics_bench  our IK solvers beside Orocos KDL on one 7-DOF arm,
 #                        and the key-pose interpolators over a 60 fps hour
-# Both need libbenchmark-dev; pb_kinematics_bench also needs
-# liborocos-kdl-dev (scripts/install-deps.sh --bench installs both).
+#   pb_collada_bench     COLLADA import and export (issue #4) beside assimp
+#                        and pugixml's bare parse, on the same bytes
+# All need libbenchmark-dev; pb_kinematics_bench also needs
+# liborocos-kdl-dev and pb_collada_bench libassimp-dev
+# (scripts/install-deps.sh --bench installs them). Each is skipped with a
+# message when its peer is missing.
 
 find_package(benchmark QUIET)
 if(NOT benchmark_FOUND)
@@ -22,6 +26,25 @@ target_link_libraries(pb_puppet_bench PRIVATE pb_simulators pb_devices pb_core
 target_compile_definitions(pb_puppet_bench PRIVATE
   PB_BENCH_BUILD_INFO="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}, ${CMAKE_BUILD_TYPE}")
 pb_target_defaults(pb_puppet_bench)
+
+find_package(assimp QUIET)
+if(assimp_FOUND)
+  # The real files it also measures live outside the repository, as for
+  # the conformance tests (tests/CMakeLists.txt); --data= overrides.
+  if(NOT DEFINED PB_SHARED_DATA)
+    set(PB_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data")
+  endif()
+  add_executable(pb_collada_bench collada_bench.cc)
+  target_link_libraries(pb_collada_bench PRIVATE pb_core pugixml::pugixml assimp::assimp
+                                                 benchmark::benchmark)
+  target_compile_definitions(pb_collada_bench PRIVATE
+    PB_BENCH_SHARED_DATA="${PB_SHARED_DATA}"
+    PB_BENCH_BUILD_INFO="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}, ${CMAKE_BUILD_TYPE}")
+  pb_target_defaults(pb_collada_bench)
+else()
+  message(STATUS "bench/: pb_collada_bench skipped: it needs assimp (libassimp-dev); "
+                 "run scripts/install-deps.sh --bench")
+endif()
 
 find_package(orocos_kdl QUIET)
 if(NOT orocos_kdl_FOUND)

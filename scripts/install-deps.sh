@@ -6,7 +6,7 @@
 #                                    smoke run needs (clang, xxd)
 #   scripts/install-deps.sh --fuzz   just the fuzzing tools
 #   scripts/install-deps.sh --bench  also what bench/ links (Google Benchmark,
-#                                    Orocos KDL; docs/benchmarks.md)
+#                                    Orocos KDL, assimp; docs/benchmarks.md)
 # Needs root (our machines run as root; elsewhere use sudo). Packages that
 # are already installed are not fetched again.
 set -euo pipefail
@@ -20,7 +20,7 @@ packages=(
 case "${1:-}" in
   --test) packages+=(libxml2-utils blender libassimp-dev clang xxd) ;;
   --fuzz) packages+=(clang xxd) ;;
-  --bench) packages+=(libbenchmark-dev liborocos-kdl-dev) ;;
+  --bench) packages+=(libbenchmark-dev liborocos-kdl-dev libassimp-dev) ;;
 esac
 
 missing=()
