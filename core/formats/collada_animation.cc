@@ -110,24 +110,22 @@ Result<void> AnimationReader::ReadNodes(pugi::xml_node root) {
         e.sid = Attr(c, "sid");
         e.line = lines_->LineOf(c);
         const size_t expected = TransformValueCount(e.kind);
-        const std::string text = Text(c);
-        const std::vector<std::string_view> tokens = Tokens(text);
-        if (tokens.size() != expected) {
+        std::string storage;
+        NumberList list;
+        ReadNumberList(TextView(c, &storage), &list);
+        if (list.values.size() != expected) {
           return Fail(ErrorAt(ErrorCode::kParse,
                               "<" + e.kind + "> needs " + std::to_string(expected) +
-                                  " numbers, has " + std::to_string(tokens.size()),
+                                  " numbers, has " + std::to_string(list.values.size()),
                               c));
         }
-        for (std::string_view t : tokens) {
-          double v = 0.0;
-          if (!ParseNumber(t, &v)) {
-            return Fail(ErrorAt(ErrorCode::kParse,
-                                "<" + e.kind + ">: " + Quoted(t) +
-                                    " is not a finite number",
-                                c));
-          }
-          e.values.push_back(v);
+        if (!list.bad.empty()) {
+          return Fail(ErrorAt(ErrorCode::kParse,
+                              "<" + e.kind + ">: " + Quoted(list.bad.front()) +
+                                  " is not a finite number",
+                              c));
         }
+        e.values = std::move(list.values);
         node_index_[c.internal_object()] = {index,
                                             static_cast<int>(node.elements.size())};
         node.elements.push_back(std::move(e));
@@ -203,9 +201,19 @@ Result<SourceData> AnimationReader::ReadSource(pugi::xml_node input, bool names)
   if (d.count < 0) {
     return Fail(ErrorAt(ErrorCode::kParse, "<accessor> has no count", accessor));
   }
-  const std::string text = Text(d.array);
-  const std::vector<std::string_view> tokens = Tokens(text);
-  const auto size = static_cast<int64_t>(tokens.size());
+  std::string storage;
+  const std::string_view text = TextView(d.array, &storage);
+  // Names are split below; numbers are read here in one pass, and only the
+  // accessor's range of them has to be numbers.
+  NumberList list;
+  std::vector<std::string_view> name_tokens;
+  if (names) {
+    name_tokens = Tokens(text);
+  } else {
+    ReadNumberList(text, &list);
+  }
+  const auto size =
+      static_cast<int64_t>(names ? name_tokens.size() : list.values.size());
   // offset + count * stride <= size, without overflow.
   if (offset > size || d.stride > size + 1 ||
       (d.count > 0 && d.count > (size - offset) / d.stride)) {
@@ -222,18 +230,18 @@ Result<SourceData> AnimationReader::ReadSource(pugi::xml_node input, bool names)
   const auto first = static_cast<size_t>(offset);
   if (names) {
     d.names.reserve(n);
-    for (size_t i = 0; i < n; ++i) d.names.emplace_back(tokens[first + i]);
+    for (size_t i = 0; i < n; ++i) d.names.emplace_back(name_tokens[first + i]);
   } else {
-    d.numbers.reserve(n);
-    for (size_t i = 0; i < n; ++i) {
-      double v = 0.0;
-      if (!ParseNumber(tokens[first + i], &v)) {
-        return Fail(ErrorAt(ErrorCode::kParse,
-                            "<float_array>: " + Quoted(tokens[first + i]) +
-                                " is not a finite number",
-                            d.array));
-      }
-      d.numbers.push_back(v);
+    if (const auto bad = FirstBad(list, first, n)) {
+      return Fail(ErrorAt(ErrorCode::kParse,
+                          "<float_array>: " + Quoted(*bad) + " is not a finite number",
+                          d.array));
+    }
+    if (first == 0 && n == list.values.size()) {
+      d.numbers = std::move(list.values);
+    } else {
+      const auto begin = list.values.begin() + static_cast<ptrdiff_t>(first);
+      d.numbers.assign(begin, begin + static_cast<ptrdiff_t>(n));
     }
   }
   sources_[names].emplace(source.internal_object(), d);

@@ -130,28 +130,23 @@ pugi::xml_node Reader::ById(std::string_view url) const { return ByUrl(ids_, url
 
 Result<std::vector<double>> Reader::Numbers(pugi::xml_node node,
                                             size_t expected) const {
-  const std::string text = Text(node);
-  const std::vector<std::string_view> tokens = Tokens(text);
-  if (expected != 0 && tokens.size() != expected) {
+  std::string storage;
+  NumberList list;
+  ReadNumberList(TextView(node, &storage), &list);
+  if (expected != 0 && list.values.size() != expected) {
     return Fail(At(ErrorCode::kParse,
                    "<" + std::string(LocalName(node)) + "> needs " +
                        std::to_string(expected) + " numbers, has " +
-                       std::to_string(tokens.size()),
+                       std::to_string(list.values.size()),
                    node));
   }
-  std::vector<double> values;
-  values.reserve(tokens.size());
-  for (std::string_view t : tokens) {
-    double v = 0.0;
-    if (!ParseNumber(t, &v)) {
-      return Fail(At(ErrorCode::kParse,
-                     "<" + std::string(LocalName(node)) + ">: \"" +
-                         std::string(t) + "\" is not a finite number",
-                     node));
-    }
-    values.push_back(v);
+  if (!list.bad.empty()) {
+    return Fail(At(ErrorCode::kParse,
+                   "<" + std::string(LocalName(node)) + ">: \"" +
+                       std::string(list.bad.front()) + "\" is not a finite number",
+                   node));
   }
-  return values;
+  return std::move(list.values);
 }
 
 // One transform element as a matrix (identity for other elements).

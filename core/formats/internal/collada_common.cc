@@ -1,7 +1,9 @@
 #include "core/formats/internal/collada_common.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <utility>
 
@@ -59,6 +61,21 @@ std::vector<std::string_view> Tokens(std::string_view text) {
   return out;
 }
 
+std::string_view TextView(pugi::xml_node node, std::string* storage) {
+  pugi::xml_node only;
+  int texts = 0;
+  for (pugi::xml_node c = node.first_child(); c; c = c.next_sibling()) {
+    if (c.type() == pugi::node_pcdata || c.type() == pugi::node_cdata) {
+      only = c;
+      ++texts;
+    }
+  }
+  if (texts == 0) return {};
+  if (texts == 1) return only.value();
+  *storage = Text(node);
+  return *storage;
+}
+
 std::string Attr(pugi::xml_node node, const char* name) {
   return node.attribute(name).value();
 }
@@ -66,6 +83,43 @@ std::string Attr(pugi::xml_node node, const char* name) {
 bool ParseNumber(std::string_view token, double* value) {
   if (!token.empty() && token[0] == '+') token.remove_prefix(1);
   return ax::ParseFiniteDouble(token, value);
+}
+
+void ReadNumberList(std::string_view text, NumberList* out) {
+  const char* p = text.data();
+  const char* const end = text.data() + text.size();
+  while (p != end) {
+    if (IsXmlSpace(*p)) {
+      ++p;
+      continue;
+    }
+    // A token starts at p. ParseNumber(token) accepts exactly what
+    // from_chars reads to the token's end (no whitespace is part of a
+    // number, so reading on into the rest of the text changes nothing),
+    // after one optional '+', when it is finite.
+    const char* const start = p;
+    double v = 0.0;
+    const auto [stop, ec] = std::from_chars(*p == '+' ? p + 1 : p, end, v);
+    if (ec == std::errc() && (stop == end || IsXmlSpace(*stop)) && std::isfinite(v)) {
+      out->values.push_back(v);
+      p = stop;
+      continue;
+    }
+    while (p != end && !IsXmlSpace(*p)) ++p;
+    out->values.push_back(std::numeric_limits<double>::quiet_NaN());
+    out->bad.emplace_back(start, static_cast<size_t>(p - start));
+  }
+}
+
+std::optional<std::string_view> FirstBad(const NumberList& list, size_t first, size_t count) {
+  if (list.bad.empty()) return std::nullopt;
+  size_t bad_before = 0;
+  for (size_t i = 0; i < first + count; ++i) {
+    if (!std::isnan(list.values[i])) continue;
+    if (i >= first) return list.bad[bad_before];
+    ++bad_before;
+  }
+  return std::nullopt;
 }
 
 Mat4 Translation(const Vec3& t) {

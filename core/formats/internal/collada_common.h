@@ -43,11 +43,29 @@ bool Is(pugi::xml_node node, std::string_view local_name);
 pugi::xml_node Child(pugi::xml_node parent, std::string_view local_name);
 // The text of an element (pcdata and CDATA children, concatenated).
 std::string Text(pugi::xml_node node);
+// Text(node) without a copy when the element has a single text child (the
+// usual case, and the large <float_array>s); else the concatenation is
+// built in *storage and viewed. Valid while the document and *storage live.
+std::string_view TextView(pugi::xml_node node, std::string* storage);
 // Whitespace-separated tokens (leading and trailing whitespace allowed).
 std::vector<std::string_view> Tokens(std::string_view text);
 std::string Attr(pugi::xml_node node, const char* name);
 // One number of a COLLADA list: finite, an optional leading '+'.
 bool ParseNumber(std::string_view token, double* value);
+
+// A whole number list in one pass: every token of `text` (as Tokens()
+// splits it) read as ParseNumber() reads it, without a vector of tokens.
+// A token that is not a number is NaN in `values` (ParseNumber never
+// gives NaN) and listed in `bad`, in order; callers that need only some of
+// the tokens decide which failures count (FirstBad).
+struct NumberList {
+  std::vector<double> values;  // one per token
+  std::vector<std::string_view> bad;
+};
+void ReadNumberList(std::string_view text, NumberList* out);
+// The first token of [first, first + count) that is not a number, or
+// nullopt when all are. The range must lie within list.values.
+std::optional<std::string_view> FirstBad(const NumberList& list, size_t first, size_t count);
 
 Mat4 Translation(const Vec3& t);
 Mat4 Linear(const Mat3& l);
