@@ -60,7 +60,10 @@ class AnimationReader {
 
   std::string file_;
   ColladaAnimationOptions options_;
-  std::string utf8_;
+  // The document as UTF-8: a view of the caller's bytes, or of
+  // utf8_storage_ when they had to be decoded (LoadDocument).
+  std::string utf8_storage_;
+  std::string_view utf8_;
   pugi::xml_document doc_;
   std::optional<LineIndex> lines_;
   ColladaAnimations out_;
@@ -687,7 +690,7 @@ Result<void> AnimationReader::ReadClips(pugi::xml_node root) {
 }
 
 Result<ColladaAnimations> AnimationReader::Run(std::string_view bytes) {
-  auto loaded = LoadDocument(bytes, file_, &doc_, &utf8_);
+  auto loaded = LoadDocument(bytes, file_, &doc_, &utf8_storage_, &utf8_);
   if (!loaded) return Fail(loaded.error());
   lines_.emplace(utf8_);
   const pugi::xml_node root = doc_.document_element();

@@ -78,7 +78,10 @@ class Reader {
 
   std::string file_;
   ColladaReadOptions options_;
-  std::string utf8_;
+  // The document as UTF-8: a view of the caller's bytes, or of
+  // utf8_storage_ when they had to be decoded (LoadDocument).
+  std::string utf8_storage_;
+  std::string_view utf8_;
   pugi::xml_document doc_;
   ColladaSkeleton out_;
   std::unordered_map<std::string, pugi::xml_node> ids_;
@@ -723,7 +726,7 @@ Result<void> Reader::BuildJoints(pugi::xml_node root, pugi::xml_node scene) {
 }
 
 Result<ColladaSkeleton> Reader::Run(std::string_view bytes) {
-  auto loaded = LoadDocument(bytes, file_, &doc_, &utf8_);
+  auto loaded = LoadDocument(bytes, file_, &doc_, &utf8_storage_, &utf8_);
   if (!loaded) return Fail(loaded.error());
   const pugi::xml_node root = doc_.document_element();
   auto header = ReadHeader(root);

@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <system_error>
 
 namespace pb::anvil_internal {
@@ -158,10 +159,12 @@ std::string_view TrimXmlSpace(std::string_view text) {
   return text;
 }
 
-Result<std::string> DecodeToUtf8(std::string_view bytes, TextEncoding* encoding,
-                                 const std::string& file_for_errors) {
+Result<std::string_view> DecodeToUtf8View(std::string_view bytes, TextEncoding* encoding,
+                                          std::string* storage,
+                                          const std::string& file_for_errors) {
   TextEncoding enc;
   Result<std::string> text;
+  std::optional<std::string_view> as_is;  // UTF-8 already: the bytes after any BOM
   if (bytes.size() >= 2 && Byte(bytes, 0) == 0xFE && Byte(bytes, 1) == 0xFF) {
     enc.kind = Kind::kUtf16Be;
     enc.bom = true;
@@ -205,7 +208,7 @@ Result<std::string> DecodeToUtf8(std::string_view bytes, TextEncoding* encoding,
       // "utf-16" without a BOM or zero bytes: the file was converted to 8 bits
       // without updating its declaration; read it as the bytes say.
       enc.kind = Kind::kUtf8;
-      text = std::string(body);
+      as_is = body;
     } else {
       return tl::unexpected(
           FileError(ErrorCode::kUnsupported,
@@ -214,11 +217,26 @@ Result<std::string> DecodeToUtf8(std::string_view bytes, TextEncoding* encoding,
                     file_for_errors, 0));
     }
   }
-  if (!text) return text;
-  const size_t lf = text->find('\n');
-  enc.crlf = lf != std::string::npos && lf > 0 && (*text)[lf - 1] == '\r';
+  if (!as_is) {
+    if (!text) return tl::unexpected(std::move(text.error()));
+    *storage = std::move(*text);
+    as_is = *storage;
+  }
+  const std::string_view utf8 = *as_is;
+  const size_t lf = utf8.find('\n');
+  enc.crlf = lf != std::string_view::npos && lf > 0 && utf8[lf - 1] == '\r';
   *encoding = enc;
-  return text;
+  return utf8;
+}
+
+Result<std::string> DecodeToUtf8(std::string_view bytes, TextEncoding* encoding,
+                                 const std::string& file_for_errors) {
+  std::string storage;
+  Result<std::string_view> utf8 = DecodeToUtf8View(bytes, encoding, &storage, file_for_errors);
+  if (!utf8) return tl::unexpected(std::move(utf8.error()));
+  // Decoded text is in `storage` already; UTF-8 input is viewed in `bytes`.
+  if (!storage.empty() || utf8->empty()) return storage;
+  return std::string(*utf8);
 }
 
 std::string EncodeFromUtf8(std::string_view utf8,

@@ -37,6 +37,12 @@ struct TextEncoding {
 // kParse on malformed UTF-16 and kUnsupported on an encoding we do not read.
 Result<std::string> DecodeToUtf8(std::string_view bytes, TextEncoding* encoding,
                                  const std::string& file_for_errors);
+// The same without a copy when the bytes are UTF-8 already: the result
+// views `bytes` (after any UTF-8 BOM) then, and otherwise the text decoded
+// into *storage. Valid while both live.
+Result<std::string_view> DecodeToUtf8View(std::string_view bytes, TextEncoding* encoding,
+                                          std::string* storage,
+                                          const std::string& file_for_errors);
 
 // The reverse: "\n" becomes "\r\n" when encoding.crlf, then UTF-8 becomes
 // the target encoding (with its BOM when encoding.bom). Code points that

@@ -247,7 +247,8 @@ Error At(ErrorCode code, std::string message, const std::string& file,
 }
 
 Result<void> LoadDocument(std::string_view bytes, const std::string& file,
-                          pugi::xml_document* doc, std::string* utf8) {
+                          pugi::xml_document* doc, std::string* storage,
+                          std::string_view* utf8) {
   if (bytes.size() >= 4 && bytes.substr(0, 4) == std::string_view("PK\x03\x04", 4)) {
     return Fail(Error{ErrorCode::kUnsupported,
                       "a zip archive (.zae): core reads no zip; extract the "
@@ -256,9 +257,9 @@ Result<void> LoadDocument(std::string_view bytes, const std::string& file,
                       file, 0, 0, 0, {}});
   }
   ax::TextEncoding encoding;
-  auto text = ax::DecodeToUtf8(bytes, &encoding, file);
+  auto text = ax::DecodeToUtf8View(bytes, &encoding, storage, file);
   if (!text) return Fail(text.error());
-  *utf8 = std::move(*text);
+  *utf8 = *text;
   auto loaded = ax::LoadUtf8(doc, *utf8, file);
   if (!loaded) return Fail(loaded.error());
   const pugi::xml_node root = doc->document_element();

@@ -91,10 +91,12 @@ tl::expected<Mat4, std::string> TransformMatrix(std::string_view element_name,
 Error At(ErrorCode code, std::string message, const std::string& file,
          std::string_view utf8, pugi::xml_node node);
 
-// Decodes `bytes` into `*utf8`, parses it into `*doc` and checks that the
-// root is <COLLADA>. A zip archive (.zae) is kUnsupported.
+// Decodes `bytes` to UTF-8 (*utf8: a view of `bytes` when they are UTF-8
+// already, else of the decoded text in *storage), parses it into `*doc` and
+// checks that the root is <COLLADA>. A zip archive (.zae) is kUnsupported.
 Result<void> LoadDocument(std::string_view bytes, const std::string& file,
-                          pugi::xml_document* doc, std::string* utf8);
+                          pugi::xml_document* doc, std::string* storage,
+                          std::string_view* utf8);
 
 struct Header {
   std::string version;            // "1.4.1" or "1.5.0"
