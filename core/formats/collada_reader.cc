@@ -78,7 +78,10 @@ class Reader {
 
   std::string file_;
   ColladaReadOptions options_;
-  std::string utf8_;
+  // The document as UTF-8: a view of the caller's bytes, or of
+  // utf8_storage_ when they had to be decoded (LoadDocument).
+  std::string utf8_storage_;
+  std::string_view utf8_;
   pugi::xml_document doc_;
   ColladaSkeleton out_;
   std::unordered_map<std::string, pugi::xml_node> ids_;
@@ -130,28 +133,23 @@ pugi::xml_node Reader::ById(std::string_view url) const { return ByUrl(ids_, url
 
 Result<std::vector<double>> Reader::Numbers(pugi::xml_node node,
                                             size_t expected) const {
-  const std::string text = Text(node);
-  const std::vector<std::string_view> tokens = Tokens(text);
-  if (expected != 0 && tokens.size() != expected) {
+  std::string storage;
+  NumberList list;
+  ReadNumberList(TextView(node, &storage), &list);
+  if (expected != 0 && list.values.size() != expected) {
     return Fail(At(ErrorCode::kParse,
                    "<" + std::string(LocalName(node)) + "> needs " +
                        std::to_string(expected) + " numbers, has " +
-                       std::to_string(tokens.size()),
+                       std::to_string(list.values.size()),
                    node));
   }
-  std::vector<double> values;
-  values.reserve(tokens.size());
-  for (std::string_view t : tokens) {
-    double v = 0.0;
-    if (!ParseNumber(t, &v)) {
-      return Fail(At(ErrorCode::kParse,
-                     "<" + std::string(LocalName(node)) + ">: \"" +
-                         std::string(t) + "\" is not a finite number",
-                     node));
-    }
-    values.push_back(v);
+  if (!list.bad.empty()) {
+    return Fail(At(ErrorCode::kParse,
+                   "<" + std::string(LocalName(node)) + ">: \"" +
+                       std::string(list.bad.front()) + "\" is not a finite number",
+                   node));
   }
-  return values;
+  return std::move(list.values);
 }
 
 // One transform element as a matrix (identity for other elements).
@@ -728,7 +726,7 @@ Result<void> Reader::BuildJoints(pugi::xml_node root, pugi::xml_node scene) {
 }
 
 Result<ColladaSkeleton> Reader::Run(std::string_view bytes) {
-  auto loaded = LoadDocument(bytes, file_, &doc_, &utf8_);
+  auto loaded = LoadDocument(bytes, file_, &doc_, &utf8_storage_, &utf8_);
   if (!loaded) return Fail(loaded.error());
   const pugi::xml_node root = doc_.document_element();
   auto header = ReadHeader(root);

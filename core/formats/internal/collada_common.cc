@@ -1,7 +1,9 @@
 #include "core/formats/internal/collada_common.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <utility>
 
@@ -59,6 +61,21 @@ std::vector<std::string_view> Tokens(std::string_view text) {
   return out;
 }
 
+std::string_view TextView(pugi::xml_node node, std::string* storage) {
+  pugi::xml_node only;
+  int texts = 0;
+  for (pugi::xml_node c = node.first_child(); c; c = c.next_sibling()) {
+    if (c.type() == pugi::node_pcdata || c.type() == pugi::node_cdata) {
+      only = c;
+      ++texts;
+    }
+  }
+  if (texts == 0) return {};
+  if (texts == 1) return only.value();
+  *storage = Text(node);
+  return *storage;
+}
+
 std::string Attr(pugi::xml_node node, const char* name) {
   return node.attribute(name).value();
 }
@@ -66,6 +83,43 @@ std::string Attr(pugi::xml_node node, const char* name) {
 bool ParseNumber(std::string_view token, double* value) {
   if (!token.empty() && token[0] == '+') token.remove_prefix(1);
   return ax::ParseFiniteDouble(token, value);
+}
+
+void ReadNumberList(std::string_view text, NumberList* out) {
+  const char* p = text.data();
+  const char* const end = text.data() + text.size();
+  while (p != end) {
+    if (IsXmlSpace(*p)) {
+      ++p;
+      continue;
+    }
+    // A token starts at p. ParseNumber(token) accepts exactly what
+    // from_chars reads to the token's end (no whitespace is part of a
+    // number, so reading on into the rest of the text changes nothing),
+    // after one optional '+', when it is finite.
+    const char* const start = p;
+    double v = 0.0;
+    const auto [stop, ec] = std::from_chars(*p == '+' ? p + 1 : p, end, v);
+    if (ec == std::errc() && (stop == end || IsXmlSpace(*stop)) && std::isfinite(v)) {
+      out->values.push_back(v);
+      p = stop;
+      continue;
+    }
+    while (p != end && !IsXmlSpace(*p)) ++p;
+    out->values.push_back(std::numeric_limits<double>::quiet_NaN());
+    out->bad.emplace_back(start, static_cast<size_t>(p - start));
+  }
+}
+
+std::optional<std::string_view> FirstBad(const NumberList& list, size_t first, size_t count) {
+  if (list.bad.empty()) return std::nullopt;
+  size_t bad_before = 0;
+  for (size_t i = 0; i < first + count; ++i) {
+    if (!std::isnan(list.values[i])) continue;
+    if (i >= first) return list.bad[bad_before];
+    ++bad_before;
+  }
+  return std::nullopt;
 }
 
 Mat4 Translation(const Vec3& t) {
@@ -193,7 +247,8 @@ Error At(ErrorCode code, std::string message, const std::string& file,
 }
 
 Result<void> LoadDocument(std::string_view bytes, const std::string& file,
-                          pugi::xml_document* doc, std::string* utf8) {
+                          pugi::xml_document* doc, std::string* storage,
+                          std::string_view* utf8) {
   if (bytes.size() >= 4 && bytes.substr(0, 4) == std::string_view("PK\x03\x04", 4)) {
     return Fail(Error{ErrorCode::kUnsupported,
                       "a zip archive (.zae): core reads no zip; extract the "
@@ -202,9 +257,9 @@ Result<void> LoadDocument(std::string_view bytes, const std::string& file,
                       file, 0, 0, 0, {}});
   }
   ax::TextEncoding encoding;
-  auto text = ax::DecodeToUtf8(bytes, &encoding, file);
+  auto text = ax::DecodeToUtf8View(bytes, &encoding, storage, file);
   if (!text) return Fail(text.error());
-  *utf8 = std::move(*text);
+  *utf8 = *text;
   auto loaded = ax::LoadUtf8(doc, *utf8, file);
   if (!loaded) return Fail(loaded.error());
   const pugi::xml_node root = doc->document_element();
