@@ -76,6 +76,7 @@
 #include <utility>
 #include <vector>
 
+#include "bench/report.h"
 #include "bench/stats.h"
 #include "core/animation/key_pose_track.h"
 #include "core/animation/pose.h"
@@ -239,15 +240,6 @@ KeyPoseTrack HumanoidTrack(const Skeleton& skeleton, double duration_s) {
     }
   }
   return track;
-}
-
-std::string WithThousands(uint64_t n) {
-  std::string digits = std::to_string(n), out;
-  for (size_t i = 0; i < digits.size(); ++i) {
-    if (i != 0 && (digits.size() - i) % 3 == 0) out += ',';
-    out += digits[i];
-  }
-  return out;
 }
 
 // A document from our writer with at least `keys` keys in all.
@@ -478,53 +470,8 @@ void RegisterBenchmarks(const std::vector<Input>& inputs, bool assimp_exports) {
   }
 }
 
-// Forwards to the console and keeps each benchmark's mean (manual) time.
-class RecordingReporter : public benchmark::ConsoleReporter {
- public:
-  void ReportRuns(const std::vector<Run>& runs) override {
-    for (const Run& run : runs) {
-      double to_s = 1.0;
-      switch (run.time_unit) {
-        case benchmark::kNanosecond: to_s = 1e-9; break;
-        case benchmark::kMicrosecond: to_s = 1e-6; break;
-        case benchmark::kMillisecond: to_s = 1e-3; break;
-        case benchmark::kSecond: break;
-      }
-      times_s[run.benchmark_name()] = run.GetAdjustedRealTime() * to_s;
-    }
-    ConsoleReporter::ReportRuns(runs);
-  }
-  std::map<std::string, double> times_s;
-};
-
 // ---------------------------------------------------------------------------
 // Report
-
-std::string Fixed(double value, int digits) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", digits, value);
-  return buffer;
-}
-
-std::string FirstLine(const char* path, std::string_view key) {
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line)) {
-    if (key.empty() || line.rfind(key, 0) == 0) {
-      const size_t colon = line.find(':');
-      return key.empty() || colon == std::string::npos ? line : line.substr(colon + 2);
-    }
-  }
-  return "unknown";
-}
-
-std::string LoadAverage() {
-  std::string line = FirstLine("/proc/loadavg", "");
-  std::istringstream in(line);
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return a + " / " + b + " / " + c;
-}
 
 // Milliseconds with three significant-ish digits.
 std::string Ms(double s) {
@@ -774,9 +721,9 @@ int Main(int argc, char** argv) {
     benchmark::RunSpecifiedBenchmarks(&reporter);
     for (Input& in : inputs) {
       for (size_t o = 0; o < kOps; ++o) {
-        const auto it = reporter.times_s.find("BM_Collada/" + in.id + "/" + kOpIds[o] +
+        const auto it = reporter.times.find("BM_Collada/" + in.id + "/" + kOpIds[o] +
                                               "/manual_time");
-        if (it != reporter.times_s.end()) in.gbench_s[o] = it->second;
+        if (it != reporter.times.end()) in.gbench_s[o] = it->second.real_ns * 1e-9;
       }
     }
   }

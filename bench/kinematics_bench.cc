@@ -49,6 +49,7 @@
 
 #include "bench/bench_arm.h"
 #include "bench/kdl_arm.h"
+#include "bench/report.h"
 #include "bench/stats.h"
 #include "core/animation/key_pose_track.h"
 #include "core/animation/pose.h"
@@ -86,12 +87,6 @@ std::string BenchmarkId(std::string_view name) {
   }
   return id;
 }
-
-// Google Benchmark's mean times of one benchmark, nanoseconds.
-struct GbenchTimes {
-  double real_ns = 0.0;
-  double cpu_ns = 0.0;
-};
 
 // ---------------------------------------------------------------------------
 // Command line
@@ -477,67 +472,12 @@ std::string SampleBenchmarkId(const SampleRow& row) {
          (row.api == SampleApi::kTrackSample ? "/track_sample" : "/pose_sampler");
 }
 
-// Forwards to the console and keeps each benchmark's mean times.
-class RecordingReporter : public benchmark::ConsoleReporter {
- public:
-  void ReportRuns(const std::vector<Run>& runs) override {
-    for (const Run& run : runs) {
-      double to_ns = 1.0;
-      switch (run.time_unit) {
-        case benchmark::kNanosecond: break;
-        case benchmark::kMicrosecond: to_ns = 1e3; break;
-        case benchmark::kMillisecond: to_ns = 1e6; break;
-        case benchmark::kSecond: to_ns = 1e9; break;
-      }
-      times[run.benchmark_name()] =
-          GbenchTimes{run.GetAdjustedRealTime() * to_ns, run.GetAdjustedCPUTime() * to_ns};
-    }
-    ConsoleReporter::ReportRuns(runs);
-  }
-  std::map<std::string, GbenchTimes> times;
-};
-
 // ---------------------------------------------------------------------------
 // Report
 
-// `value` with `digits` decimals.
-std::string Fixed(double value, int digits) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", digits, value);
-  return buffer;
-}
 std::string Percent(int64_t part, int64_t whole) {
   return whole == 0 ? "n/a"
                     : Fixed(100.0 * static_cast<double>(part) / static_cast<double>(whole), 2) + " %";
-}
-std::string WithThousands(int64_t n) {
-  std::string digits = std::to_string(n), out;
-  for (size_t i = 0; i < digits.size(); ++i) {
-    if (i != 0 && (digits.size() - i) % 3 == 0) out += ',';
-    out += digits[i];
-  }
-  return out;
-}
-
-std::string FirstLine(const char* path, std::string_view key) {
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line)) {
-    if (key.empty() || line.rfind(key, 0) == 0) {
-      const size_t colon = line.find(':');
-      return key.empty() || colon == std::string::npos ? line : line.substr(colon + 2);
-    }
-  }
-  return "unknown";
-}
-
-std::string LoadAverage() {
-  std::string line = FirstLine("/proc/loadavg", "");
-  // "0.52 0.58 0.59 1/123 4567": keep the 1, 5 and 15 minute averages.
-  std::istringstream in(line);
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return a + " / " + b + " / " + c;
 }
 
 struct Report {

@@ -66,6 +66,7 @@
 #include <utility>
 #include <vector>
 
+#include "bench/report.h"
 #include "bench/stats.h"
 #include "core/animation/pose.h"
 #include "core/kinematics/forward_kinematics.h"
@@ -111,14 +112,6 @@ double ThreadCpuSeconds() {
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
 }
-
-// Google Benchmark's mean times of one benchmark, nanoseconds, and its
-// items_per_second counter (0 when it sets none).
-struct GbenchTimes {
-  double real_ns = 0.0;
-  double cpu_ns = 0.0;
-  double items_per_s = 0.0;
-};
 
 // ---------------------------------------------------------------------------
 // Command line
@@ -702,66 +695,8 @@ void RegisterBenchmarks(const Setup& s) {
   })->Unit(benchmark::kMicrosecond);
 }
 
-// Forwards to the console and keeps each benchmark's mean times.
-class RecordingReporter : public benchmark::ConsoleReporter {
- public:
-  void ReportRuns(const std::vector<Run>& runs) override {
-    for (const Run& run : runs) {
-      double to_ns = 1.0;
-      switch (run.time_unit) {
-        case benchmark::kNanosecond: break;
-        case benchmark::kMicrosecond: to_ns = 1e3; break;
-        case benchmark::kMillisecond: to_ns = 1e6; break;
-        case benchmark::kSecond: to_ns = 1e9; break;
-      }
-      GbenchTimes t{run.GetAdjustedRealTime() * to_ns, run.GetAdjustedCPUTime() * to_ns, 0.0};
-      if (const auto it = run.counters.find("items_per_second"); it != run.counters.end()) {
-        t.items_per_s = it->second.value;
-      }
-      times[run.benchmark_name()] = t;
-    }
-    ConsoleReporter::ReportRuns(runs);
-  }
-  std::map<std::string, GbenchTimes> times;
-};
-
 // ---------------------------------------------------------------------------
 // Report
-
-std::string Fixed(double value, int digits) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", digits, value);
-  return buffer;
-}
-std::string WithThousands(uint64_t n) {
-  std::string digits = std::to_string(n), out;
-  for (size_t i = 0; i < digits.size(); ++i) {
-    if (i != 0 && (digits.size() - i) % 3 == 0) out += ',';
-    out += digits[i];
-  }
-  return out;
-}
-std::string Rate(double per_s) { return WithThousands(static_cast<uint64_t>(std::llround(per_s))); }
-
-std::string FirstLine(const char* path, std::string_view key) {
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line)) {
-    if (key.empty() || line.rfind(key, 0) == 0) {
-      const size_t colon = line.find(':');
-      return key.empty() || colon == std::string::npos ? line : line.substr(colon + 2);
-    }
-  }
-  return "unknown";
-}
-
-std::string LoadAverage() {
-  std::string line = FirstLine("/proc/loadavg", "");
-  std::istringstream in(line);
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return a + " / " + b + " / " + c;
-}
 
 struct Report {
   std::string cpu, load_before, load_after;
