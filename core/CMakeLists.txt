@@ -17,6 +17,7 @@ add_library(pb_core
   animation/pose_complexity.cc
   formats/collada_writer.cc
   formats/collada_reader.cc formats/internal/collada_common.cc
+  formats/internal/collada_kinematics.cc
   formats/collada_animation.cc
   formats/anvil_spec.cc formats/anvil_annotation.cc formats/internal/anvil_xml.cc
   formats/eaf_writer.cc formats/bvh_writer.cc

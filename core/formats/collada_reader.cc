@@ -20,6 +20,7 @@
 
 #include "core/formats/internal/anvil_xml.h"
 #include "core/formats/internal/collada_common.h"
+#include "core/formats/internal/collada_kinematics.h"
 #include "core/io/file.h"
 #include "core/math/quat.h"
 
@@ -75,6 +76,12 @@ class Reader {
   int InstanceOf(pugi::xml_node node) const;
   Error NoSkeletonError(pugi::xml_node root, pugi::xml_node scene) const;
   Result<void> BuildJoints(pugi::xml_node root, pugi::xml_node scene);
+  // True when the visual scene has a joint (typed, or bound by a skin).
+  bool HasJoints() const;
+  // No joint in the visual scene: the kinematics models (kAuto), else the
+  // error that says what the document has.
+  Result<ColladaSkeleton> Fallback(pugi::xml_node root, pugi::xml_node scene);
+  Result<ColladaSkeleton> ReadKinematics(pugi::xml_node root);
 
   std::string file_;
   ColladaReadOptions options_;
@@ -133,35 +140,11 @@ pugi::xml_node Reader::ById(std::string_view url) const { return ByUrl(ids_, url
 
 Result<std::vector<double>> Reader::Numbers(pugi::xml_node node,
                                             size_t expected) const {
-  std::string storage;
-  NumberList list;
-  ReadNumberList(TextView(node, &storage), &list);
-  if (expected != 0 && list.values.size() != expected) {
-    return Fail(At(ErrorCode::kParse,
-                   "<" + std::string(LocalName(node)) + "> needs " +
-                       std::to_string(expected) + " numbers, has " +
-                       std::to_string(list.values.size()),
-                   node));
-  }
-  if (!list.bad.empty()) {
-    return Fail(At(ErrorCode::kParse,
-                   "<" + std::string(LocalName(node)) + ">: \"" +
-                       std::string(list.bad.front()) + "\" is not a finite number",
-                   node));
-  }
-  return std::move(list.values);
+  return ElementNumbers(node, expected, file_, utf8_);
 }
 
-// One transform element as a matrix (identity for other elements).
 Result<Mat4> Reader::ElementMatrix(pugi::xml_node e) const {
-  const std::string_view name = LocalName(e);
-  const size_t count = TransformValueCount(name);
-  if (count == 0) return Mat4(Mat4::Identity());
-  auto v = Numbers(e, count);
-  if (!v) return Fail(v.error());
-  auto m = TransformMatrix(name, v->data());
-  if (!m) return Fail(At(ErrorCode::kParse, std::move(m.error()), e));
-  return *m;
+  return ElementTransform(e, file_, utf8_);
 }
 
 Result<Mat4> Reader::NodeLocal(pugi::xml_node node) const {
@@ -492,9 +475,8 @@ Error Reader::NoSkeletonError(pugi::xml_node root,
   }
   if (HasKinematics(root)) {
     message +=
-        "; its joints are COLLADA 1.5 kinematics (<library_joints>, "
-        "<library_kinematics_models>), which posebridge does not import yet "
-        "(a later version reads <library_kinematics_models>)";
+        "; it has COLLADA 1.5 kinematics but no <kinematics_model> whose links "
+        "would make a skeleton (a lone <library_joints> places no joint)";
   } else {
     message += " (an animation- or geometry-only document)";
   }
@@ -732,6 +714,15 @@ Result<ColladaSkeleton> Reader::Run(std::string_view bytes) {
   auto header = ReadHeader(root);
   if (!header) return Fail(header.error());
   IndexIds(root);
+  if (options_.source == ColladaSkeletonSource::kKinematicsModels) {
+    if (!HasKinematicsModel(root)) {
+      return Fail(At(ErrorCode::kNotFound,
+                     "no <kinematics_model> in the document (the skeleton was asked for "
+                     "from kinematics models)",
+                     root));
+    }
+    return ReadKinematics(root);
+  }
 
   pugi::xml_node scene;
   const pugi::xml_node instance =
@@ -751,7 +742,7 @@ Result<ColladaSkeleton> Reader::Run(std::string_view bytes) {
            Attr(scene, "id") + "'");
     }
   }
-  if (!scene) return Fail(NoSkeletonError(root, scene));
+  if (!scene) return Fallback(root, scene);
   out_.visual_scene_id = Attr(scene, "id");
   scene_node_ = scene;
   path_.push_back(scene.internal_object());
@@ -765,8 +756,34 @@ Result<ColladaSkeleton> Reader::Run(std::string_view bytes) {
   inverse_bind_.assign(scene_.size(), std::nullopt);
   auto skins = ReadSkins();
   if (!skins) return Fail(skins.error());
+  if (!HasJoints()) return Fallback(root, scene);
   auto built = BuildJoints(root, scene);
   if (!built) return Fail(built.error());
+  if (HasKinematicsModel(root)) {
+    Note("the document also has kinematics models; the skeleton comes from the visual "
+         "scene's joints (ColladaSkeletonSource::kKinematicsModels reads the models)");
+  }
+  return std::move(out_);
+}
+
+bool Reader::HasJoints() const {
+  for (size_t i = 0; i < scene_.size(); ++i) {
+    if (bound_[i] || Attr(scene_[i].node, "type") == "JOINT") return true;
+  }
+  return false;
+}
+
+Result<ColladaSkeleton> Reader::Fallback(pugi::xml_node root, pugi::xml_node scene) {
+  if (options_.source == ColladaSkeletonSource::kAuto && HasKinematicsModel(root)) {
+    return ReadKinematics(root);
+  }
+  return Fail(NoSkeletonError(root, scene));
+}
+
+Result<ColladaSkeleton> Reader::ReadKinematics(pugi::xml_node root) {
+  out_.visual_scene_id.clear();
+  auto r = ReadKinematicsSkeleton(root, ids_, file_, utf8_, options_, &out_);
+  if (!r) return Fail(r.error());
   return std::move(out_);
 }
 

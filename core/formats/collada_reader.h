@@ -42,13 +42,42 @@
 // here: core/formats/collada_animation.h reads them, for the joints this
 // reader returns and for animation-only documents alike.
 //
+// COLLADA 1.5 kinematics (ColladaSkeletonSource): a document whose visual
+// scene has no joint, such as a robot written by OpenRAVE or the Khronos
+// conformance files, is read from its <kinematics_model>s instead (those
+// that <scene><instance_kinematics_scene> instances, through articulated
+// systems too; every model of <library_kinematics_models> when the scene
+// instances none). Each model's root <link> becomes a root joint placed by
+// the link's transforms. Each <attachment_full> becomes one joint per axis
+// of the <joint> it names (<instance_joint url> into <library_joints>, or a
+// joint defined in the model): the first at the attachment's transforms,
+// further axes of a compound joint at the same place, children of the one
+// before. Joints are named by the <instance_joint>'s name, else the
+// <joint>'s, else the sid the model gives it, with ".<axis sid>" for each
+// axis of a compound joint; root joints by the link's name, else its sid,
+// else the model's name or id. A link's own transforms follow its joint's motion, so they are
+// folded into the rest transforms of the links attached to it. Revolute
+// axes become hinge limits (core/kinematics/joint_limits.h) about the axis
+// with the <limits> as written when they fit within +-180 degrees of the
+// rest (a range is shifted by whole turns when that makes it fit, and cut
+// to +-180 with a note when it does not; a bound left out, or a range of a
+// full turn, frees the joint about the axis). posebridge joints only turn,
+// so a prismatic axis becomes a joint locked at 0, with a note. Chains:
+// every <frame_origin>/<frame_tip> pair of an articulated system (and of
+// OpenRAVE's <extra type="manipulator">), the tip's transforms as the end
+// effector; without any, one chain from the root link to each leaf link.
+// ColladaSkeleton::kinematic_axes keeps every axis as written. Closed loops
+// (<attachment_start>, <attachment_end>) are skipped with a note, and the
+// joint values of the kinematics scene are not applied (the rest pose is
+// every axis at 0).
+//
 // Out of scope, with a kUnsupported error that says so: documents with no
-// joint (animation-only scenes, whose channels ReadColladaAnimations()
-// still reads; COLLADA 1.5 kinematics files that describe
-// their joints in <library_kinematics_models>/<library_joints>, which a later
-// version imports), COLLADA 1.3 and older, and .zae archives passed as bytes
-// (the CLI unzips them; see cli/common.cc). External references
-// (<instance_node url="other.dae#id">) are skipped with a note.
+// joint in the visual scene and no kinematics model (animation-only
+// scenes, whose channels ReadColladaAnimations() still reads; a lone
+// <library_joints> that no model links), COLLADA 1.3 and older, and .zae
+// archives passed as bytes (the CLI unzips them; see cli/common.cc).
+// External references (<instance_node url="other.dae#id">) are skipped with
+// a note.
 //
 // Joint names: the node's name attribute, else its id, else its sid. A name
 // that is taken already (two skeletons with equal names, a node instanced
@@ -92,12 +121,21 @@ enum class ColladaRestPose {
   kBindPose,
 };
 
+// Where the skeleton comes from.
+enum class ColladaSkeletonSource {
+  // The visual scene's joints when it has any, else the kinematics models.
+  kAuto,
+  kVisualScene,
+  kKinematicsModels,
+};
+
 struct ColladaReadOptions {
   // Keep only the skeleton whose root joint has this id, sid, name
   // attribute or joint name. Empty (default): every root joint, all under
   // one RawSkeleton.
   std::string root;
   ColladaRestPose rest_pose = ColladaRestPose::kVisualScene;
+  ColladaSkeletonSource source = ColladaSkeletonSource::kAuto;
   // Limits against hostile input: element nesting (node in node, through
   // instance_node too), the number of scene nodes after instancing, and
   // the number of skin joint entries (Name/IDREF/SIDREF_array entries,
@@ -156,10 +194,32 @@ struct ColladaSkin {
   std::vector<Eigen::Matrix4d> inverse_bind_matrices;
 };
 
+// One axis of a COLLADA 1.5 kinematics joint, as written.
+enum class ColladaAxisType { kRevolute, kPrismatic };
+struct ColladaKinematicAxis {
+  std::string model_id;    // the <kinematics_model>'s id
+  std::string joint_sid;   // how the model names the joint ("j1")
+  std::string joint_id;    // the <joint> element's id ("" when it has none)
+  std::string axis_sid;    // the <revolute>/<prismatic> sid
+  ColladaAxisType type = ColladaAxisType::kRevolute;
+  // Unit axis in the joint's frame.
+  Vec3 axis = Vec3::UnitZ();
+  // <limits> as written: degrees for revolute axes, document units for
+  // prismatic ones; absent when the file leaves a bound out.
+  std::optional<double> min, max;
+  // The joint this axis became, an index into ColladaSkeleton::joints.
+  int joint = -1;
+};
+
 struct ColladaSkeleton {
-  // Metres, Y up. rest_local per ColladaReadOptions::rest_pose. No chains
-  // (COLLADA has none) and free joint limits.
+  // Metres, Y up. rest_local per ColladaReadOptions::rest_pose. From the
+  // visual scene: no chains (COLLADA's visual scenes have none) and free
+  // joint limits; from kinematics models: their chains and limits.
   RawSkeleton skeleton;
+  // kVisualScene or kKinematicsModels: where `skeleton` came from.
+  ColladaSkeletonSource source = ColladaSkeletonSource::kVisualScene;
+  // Every axis of the kinematics models read (empty for a visual scene).
+  std::vector<ColladaKinematicAxis> kinematic_axes;
   // "1.4.1" or "1.5.0", from the root element's namespace.
   std::string version;
   // The root element's version attribute as written ("1.4.1", "1.4.0", ...).

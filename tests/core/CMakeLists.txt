@@ -16,6 +16,7 @@ pb_add_test(bvh_blender_test SOURCES formats/bvh_writer_test.cc LIBS pb_core nlo
 target_compile_definitions(bvh_blender_test PRIVATE PB_BVH_BLENDER_TEST)
 # The reader's conformance test also reads .zae through the CLI's LoadSkeleton.
 pb_add_test(collada_reader_test SOURCES formats/collada_reader_test.cc LIBS pb_core pb_cli)
+pb_add_test(collada_kinematics_test SOURCES formats/collada_kinematics_test.cc LIBS pb_core)
 pb_add_test(collada_animation_test SOURCES formats/collada_animation_test.cc LIBS pb_core)
 # Joint positions against assimp 5.2.5 (libassimp-dev); built only when found.
 find_package(assimp QUIET)

@@ -246,6 +246,37 @@ Error At(ErrorCode code, std::string message, const std::string& file,
   return ax::NodeError(code, std::move(message), file, utf8, node);
 }
 
+Result<std::vector<double>> ElementNumbers(pugi::xml_node node, size_t expected,
+                                           const std::string& file, std::string_view utf8) {
+  std::string storage;
+  NumberList list;
+  ReadNumberList(TextView(node, &storage), &list);
+  if (expected != 0 && list.values.size() != expected) {
+    return Fail(At(ErrorCode::kParse,
+                   "<" + std::string(LocalName(node)) + "> needs " + std::to_string(expected) +
+                       " numbers, has " + std::to_string(list.values.size()),
+                   file, utf8, node));
+  }
+  if (!list.bad.empty()) {
+    return Fail(At(ErrorCode::kParse,
+                   "<" + std::string(LocalName(node)) + ">: \"" + std::string(list.bad.front()) +
+                       "\" is not a finite number",
+                   file, utf8, node));
+  }
+  return std::move(list.values);
+}
+
+Result<Mat4> ElementTransform(pugi::xml_node e, const std::string& file, std::string_view utf8) {
+  const std::string_view name = LocalName(e);
+  const size_t count = TransformValueCount(name);
+  if (count == 0) return Mat4(Mat4::Identity());
+  auto v = ElementNumbers(e, count, file, utf8);
+  if (!v) return Fail(v.error());
+  auto m = TransformMatrix(name, v->data());
+  if (!m) return Fail(At(ErrorCode::kParse, std::move(m.error()), file, utf8, e));
+  return *m;
+}
+
 Result<void> LoadDocument(std::string_view bytes, const std::string& file,
                           pugi::xml_document* doc, std::string* storage,
                           std::string_view* utf8) {

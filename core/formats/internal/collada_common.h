@@ -91,6 +91,15 @@ tl::expected<Mat4, std::string> TransformMatrix(std::string_view element_name,
 Error At(ErrorCode code, std::string message, const std::string& file,
          std::string_view utf8, pugi::xml_node node);
 
+// The numbers of an element's text, every one finite; `expected` of them
+// unless it is 0 (any count). Located kParse errors otherwise.
+Result<std::vector<double>> ElementNumbers(pugi::xml_node node, size_t expected,
+                                           const std::string& file, std::string_view utf8);
+// One transform element as a matrix (document units; identity for an
+// element that is not a transform). Located kParse errors.
+Result<Mat4> ElementTransform(pugi::xml_node element, const std::string& file,
+                              std::string_view utf8);
+
 // Decodes `bytes` to UTF-8 (*utf8: a view of `bytes` when they are UTF-8
 // already, else of the decoded text in *storage), parses it into `*doc` and
 // checks that the root is <COLLADA>. A zip archive (.zae) is kUnsupported.

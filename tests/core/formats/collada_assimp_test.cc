@@ -199,7 +199,10 @@ std::vector<std::string> FilesWithJoints() {
     std::transform(ext.begin(), ext.end(), ext.begin(),
                    [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
     if (!e.is_regular_file() || ext != ".dae") continue;
-    if (LoadColladaSkeleton(e.path().string())) {
+    const auto s = LoadColladaSkeleton(e.path().string());
+    // Kinematics skeletons have no JOINT node to match by name; see
+    // PumaArmKinematicsAgreeWithItsVisualScene.
+    if (s && s->source == ColladaSkeletonSource::kVisualScene) {
       files.push_back(std::filesystem::relative(e.path(), dir).generic_string());
     }
   }
@@ -264,6 +267,38 @@ TEST(ColladaAssimpTest, JointWorldPositionsAgreeWithAssimp) {
       ExpectAgrees(f + " (vs 1.4 by assimp)", *ours, other->second);
     }
   }
+}
+
+// assimp reads no COLLADA kinematics, but OpenRAVE writes the PUMA arm's
+// visual scene to follow its kinematics model: each joint's
+// <bind_joint_axis target="visual1/node_jointK_axis0"> is a <rotate> in
+// node v1.node(K+1), after that node's attachment transforms and before
+// its link transforms, which move nothing (zero translations). So joint JK
+// sits at the origin of node v1.node(K+1), and the root link "Base" at
+// v1.node0. The Khronos kin15_* files are left out: their visual scenes
+// undo each joint's offset around its axis ("Kinematics transformation
+// begin/end" blocks) and ignore the root link's own transforms, so they
+// place no joint where the kinematics model does.
+TEST(ColladaAssimpTest, PumaArmKinematicsAgreeWithItsVisualScene) {
+  PB_REQUIRE_SHARED_DATA("collada/openrave/pumaarm.dae");
+  const std::string path = testing::SharedDataPath("collada/openrave/pumaarm.dae");
+  const auto ours = LoadColladaSkeleton(path);
+  ASSERT_TRUE(ours.has_value()) << ours.error().ToString();
+  ASSERT_EQ(ours->source, ColladaSkeletonSource::kKinematicsModels);
+  const AssimpScene theirs = ImportInChild(path);
+  ASSERT_TRUE(theirs.ok) << theirs.failure;
+  ASSERT_EQ(ours->joints.size(), 7u);
+  double worst = 0.0;
+  for (size_t j = 0; j < ours->joints.size(); ++j) {
+    const std::string node = "v1.node" + std::to_string(j);
+    const auto it = std::find_if(theirs.nodes.begin(), theirs.nodes.end(),
+                                 [&](const AssimpNode& n) { return n.name == node; });
+    ASSERT_NE(it, theirs.nodes.end()) << node;
+    EXPECT_VEC3_NEAR(it->world, ours->joints[j].model_position_m, 1e-5) << ours->joints[j].name;
+    worst = std::max(worst, (it->world - ours->joints[j].model_position_m).norm());
+  }
+  std::printf("[ assimp   ] %-40s %2zu joints, largest difference %.3g m\n",
+              "openrave/pumaarm.dae (kinematics)", ours->joints.size(), worst);
 }
 
 TEST(ColladaAssimpTest, ChildProcessSurvivesAssimpCrashes) {

@@ -416,12 +416,12 @@ TEST(ColladaReaderTest, OutOfScopeInputIsUnsupported) {
   const Error none = ReadError(Doc("<node id=\"box\"><translate>1 0 0</translate></node>"));
   EXPECT_EQ(none.code, ErrorCode::kUnsupported);
   EXPECT_NE(none.message.find("no skeleton"), std::string::npos) << none.message;
-  // Kinematics only.
+  // Kinematics joints that no model links into a skeleton.
   const Error kin = ReadError(Doc("<node id=\"link\"/>",
-                                  "<library_kinematics_models><kinematics_model id=\"k\"/>"
-                                  "</library_kinematics_models>"));
+                                  "<library_joints><joint id=\"j\"><revolute sid=\"a\">"
+                                  "<axis>0 0 1</axis></revolute></joint></library_joints>"));
   EXPECT_EQ(kin.code, ErrorCode::kUnsupported);
-  EXPECT_NE(kin.message.find("<library_kinematics_models>"), std::string::npos) << kin.message;
+  EXPECT_NE(kin.message.find("lone <library_joints>"), std::string::npos) << kin.message;
   // A zip archive.
   const Error zip = ReadError(std::string("PK\x03\x04rest of a zip", 18));
   EXPECT_EQ(zip.code, ErrorCode::kUnsupported);
@@ -572,11 +572,13 @@ struct Expectation {
   const char* error = nullptr;  // else: kUnsupported containing this
 };
 
-// Joint counts from SOURCES.md. The kUnsupported ones are out of scope:
-// animation-only scenes have no joint to import, and the COLLADA 1.5
-// kinematics files define their joints in <library_joints> /
-// <library_kinematics_models>, which a later task imports; core reads no
-// zip (the CLI does, see ZaeGoesThroughTheCli).
+// Joint counts from SOURCES.md. The COLLADA 1.5 kinematics files have no
+// JOINT node; their skeletons come from <library_kinematics_models>: the
+// root link plus one joint per axis of each attachment (a compound joint of
+// three axes makes three; see collada_kinematics_test.cc). The
+// kUnsupported ones are out of scope: animation-only scenes have no joint
+// to import, and core reads no zip (the CLI does, see
+// ZaeGoesThroughTheCli).
 const std::map<std::string, Expectation>& Expected() {
   static const std::map<std::string, Expectation> m = {
       {"assimp/library_animation_clips.dae", {5}},
@@ -597,12 +599,12 @@ const std::map<std::string, Expectation>& Expected() {
       {"cts/anim_interpolation_step.dae", {0, 0, "an animation- or geometry-only"}},
       {"cts/anim_nested_multilvl.dae", {0, 0, "an animation- or geometry-only"}},
       {"cts/anim_clips_2_same_anim_diff_time.dae", {0, 0, "an animation- or geometry-only"}},
-      {"cts/kin15_link_rotate_translate.dae", {0, 0, "<library_kinematics_models>"}},
-      {"cts/kin15_instance_kinematics_scene.dae", {0, 0, "<library_kinematics_models>"}},
-      {"cts/kin15_library_joints_revolute_limit.dae", {0, 0, "<library_kinematics_models>"}},
-      {"cts/kin15_library_joints_compound.dae", {0, 0, "<library_kinematics_models>"}},
-      {"cts/kin15_kmodel_prismatic_limit.dae", {0, 0, "<library_kinematics_models>"}},
-      {"openrave/pumaarm.dae", {0, 0, "<library_kinematics_models>"}},
+      {"cts/kin15_link_rotate_translate.dae", {4}},
+      {"cts/kin15_instance_kinematics_scene.dae", {4}},
+      {"cts/kin15_library_joints_revolute_limit.dae", {7}},
+      {"cts/kin15_library_joints_compound.dae", {7}},
+      {"cts/kin15_kmodel_prismatic_limit.dae", {4}},
+      {"openrave/pumaarm.dae", {7}},
       {"openrave/pumaarm.zae", {0, 0, "zip archive (.zae)"}},
   };
   return m;
@@ -723,16 +725,14 @@ TEST(ColladaConformanceTest, JointsInLibraryNodesAreInstanced) {
 
 TEST(ColladaConformanceTest, ZaeGoesThroughTheCli) {
   // core reads no zip; the CLI extracts the manifest's document and hands
-  // it to the reader, which then says what the PUMA arm is.
+  // it to the reader, which reads the PUMA arm's kinematics model.
   PB_REQUIRE_SHARED_DATA("collada/openrave/pumaarm.zae");
   const std::string path = testing::SharedDataPath("collada/openrave/pumaarm.zae");
   const auto r = cli::LoadSkeleton(path);
-  ASSERT_FALSE(r.has_value());
-  EXPECT_EQ(r.error().code, ErrorCode::kUnsupported) << r.error().ToString();
-  EXPECT_NE(r.error().message.find("<library_kinematics_models>"), std::string::npos)
-      << r.error().ToString();
-  EXPECT_NE(r.error().file.find("pumaarm.zae"), std::string::npos) << r.error().ToString();
-  EXPECT_GT(r.error().line, 0);
+  ASSERT_TRUE(r.has_value()) << r.error().ToString();
+  EXPECT_EQ(r->num_joints(), 7);
+  ASSERT_NE(r->FindChain("arm_nogripper"), nullptr);
+  EXPECT_EQ(r->FindChain("arm_nogripper")->joints.size(), 6u);
 }
 
 TEST(ColladaConformanceTest, CliLoadsDaeSkeletons) {

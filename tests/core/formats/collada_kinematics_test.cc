@@ -1,0 +1,410 @@
+// tests/core/formats/collada_kinematics_test.cc: skeletons, limits and
+// chains from COLLADA 1.5 kinematics models (core/formats/collada_reader.h).
+//
+// The real files are OpenRAVE's PUMA arm and the Khronos conformance
+// files in ../shared/data/collada; the expected frames are worked out here
+// from the transforms the files write, with Eigen, not read back from the
+// reader.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <string>
+
+#include "core/formats/collada_reader.h"
+#include "core/kinematics/forward_kinematics.h"
+#include "core/kinematics/ik_solver.h"
+#include "core/skeleton/skeleton_builder.h"
+#include "tests/helpers/gtest_math.h"
+#include "tests/helpers/test_data.h"
+
+#include <Eigen/Geometry>
+
+namespace pb {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr double kDeg = kPi / 180.0;
+
+// A COLLADA 1.5 document with `libraries` and no visual scene.
+std::string Doc15(const std::string& libraries, const std::string& scene = "",
+                  const std::string& unit = "1") {
+  return "<?xml version=\"1.0\"?>\n<COLLADA xmlns=\"http://www.collada.org/2008/03/"
+         "COLLADASchema\" version=\"1.5.0\">\n<asset><unit meter=\"" +
+         unit + "\"/><up_axis>Y_UP</up_axis></asset>\n" + libraries + "\n" + scene +
+         "</COLLADA>\n";
+}
+
+// One model "m" with revolute joint "r" (axis z, `limits`) attached at
+// x = 1 below the root link.
+std::string OneHinge(const std::string& limits, const std::string& more_links = "") {
+  return Doc15(
+      "<library_joints><joint id=\"rj\" name=\"elbow\"><revolute sid=\"ax\"><axis>0 0 1</axis>" +
+      limits +
+      "</revolute></joint></library_joints>\n"
+      "<library_kinematics_models><kinematics_model id=\"m\"><technique_common>\n"
+      "<instance_joint url=\"#rj\" sid=\"r\"/>\n"
+      "<link sid=\"base\"><attachment_full joint=\"m/r\"><translate>1 0 0</translate>"
+      "<link sid=\"arm\"><translate>0 2 0</translate></link></attachment_full>" +
+      more_links + "</link>\n</technique_common></kinematics_model></library_kinematics_models>");
+}
+
+Result<ColladaSkeleton> Read(const std::string& doc, const ColladaReadOptions& options = {}) {
+  return ReadColladaSkeleton(doc, "kin.dae", options);
+}
+
+const ColladaJoint* Find(const ColladaSkeleton& s, const std::string& name) {
+  for (const ColladaJoint& j : s.joints) {
+    if (j.name == name) return &j;
+  }
+  ADD_FAILURE() << "no joint " << name;
+  return nullptr;
+}
+
+const RawJoint* FindRaw(const std::vector<RawJoint>& joints, const std::string& name) {
+  for (const RawJoint& j : joints) {
+    if (j.name == name) return &j;
+    if (const RawJoint* c = FindRaw(j.children, name)) return c;
+  }
+  return nullptr;
+}
+
+bool HasNote(const ColladaSkeleton& s, const std::string& part) {
+  for (const std::string& n : s.notes) {
+    if (n.find(part) != std::string::npos) return true;
+  }
+  return false;
+}
+
+// World positions of the rest pose through our FK, by joint name.
+Pose Rest(const Skeleton& s) {
+  Pose rest = Pose::Rest(s);
+  rest.root_translation_m = s.rest_locals()[0].translation_m;
+  return rest;
+}
+
+std::map<std::string, Vec3> RestPositions(const Skeleton& s) {
+  std::vector<Transform> models(static_cast<size_t>(s.num_joints()));
+  EXPECT_TRUE(LocalToModel(s, Rest(s), models));
+  std::map<std::string, Vec3> out;
+  for (int j = 0; j < s.num_joints(); ++j) out[s.name(j)] = models[static_cast<size_t>(j)].translation_m;
+  return out;
+}
+
+TEST(ColladaKinematicsTest, AttachmentsBecomeJointsWithHingeLimits) {
+  const auto r = Read(OneHinge("<limits><min>-30</min><max>60</max></limits>"));
+  ASSERT_TRUE(r.has_value()) << r.error().ToString();
+  EXPECT_EQ(r->source, ColladaSkeletonSource::kKinematicsModels);
+  ASSERT_EQ(r->joints.size(), 2u);
+  EXPECT_EQ(r->joints[0].name, "base");
+  EXPECT_EQ(r->joints[1].name, "elbow");
+  EXPECT_EQ(r->joints[1].parent, 0);
+  EXPECT_VEC3_NEAR(r->joints[1].model_position_m, Vec3(1, 0, 0), 1e-12);
+  const RawJoint* elbow = FindRaw(r->skeleton.roots, "elbow");
+  ASSERT_NE(elbow, nullptr);
+  EXPECT_EQ(elbow->limit.type, JointType::kHinge);
+  EXPECT_VEC3_NEAR(elbow->limit.hinge_axis, Vec3::UnitZ(), 1e-15);
+  EXPECT_NEAR(elbow->limit.min_rad, -30 * kDeg, 1e-15);
+  EXPECT_NEAR(elbow->limit.max_rad, 60 * kDeg, 1e-15);
+  ASSERT_EQ(r->kinematic_axes.size(), 1u);
+  const ColladaKinematicAxis& axis = r->kinematic_axes[0];
+  EXPECT_EQ(axis.model_id, "m");
+  EXPECT_EQ(axis.joint_sid, "r");
+  EXPECT_EQ(axis.joint_id, "rj");
+  EXPECT_EQ(axis.axis_sid, "ax");
+  EXPECT_EQ(axis.type, ColladaAxisType::kRevolute);
+  EXPECT_EQ(axis.min, -30.0);
+  EXPECT_EQ(axis.max, 60.0);
+  EXPECT_EQ(axis.joint, 1);
+  // One chain from the root link to the leaf; the leaf link's translation
+  // (after the joint's motion) is the end effector.
+  ASSERT_EQ(r->skeleton.chains.size(), 1u);
+  EXPECT_EQ(r->skeleton.chains[0].name, "base");
+  EXPECT_EQ(r->skeleton.chains[0].root, "elbow");
+  EXPECT_EQ(r->skeleton.chains[0].tip, "elbow");
+  EXPECT_VEC3_NEAR(r->skeleton.chains[0].effector_offset_m, Vec3(0, 2, 0), 1e-15);
+
+  // The limit works: IK cannot bend the elbow past 60 degrees.
+  auto s = BuildSkeleton(r->skeleton);
+  ASSERT_TRUE(s.has_value()) << s.error().ToString();
+  ASSERT_NE(s->FindChain("base"), nullptr);
+  auto ccd = MakeIkSolver("ccd");
+  ASSERT_TRUE(ccd.has_value());
+  IkTarget target;
+  target.chain = "base";
+  target.position_m = Vec3(1, 0, 0) + 2.0 * Vec3(-std::sin(90 * kDeg), std::cos(90 * kDeg), 0);
+  const auto solved = (*ccd)->Solve(*s, Rest(*s), {&target, 1}, IkOptions{});
+  ASSERT_TRUE(solved.has_value()) << solved.error().ToString();
+  const Quat& q = solved->pose.local_rotations[1];
+  EXPECT_NEAR(2.0 * std::atan2(q.z(), q.w()), 60 * kDeg, 1e-6);
+}
+
+TEST(ColladaKinematicsTest, RangesAreShiftedByWholeTurnsOrCut) {
+  {
+    const auto r = Read(OneHinge("<limits><min>200</min><max>300</max></limits>"));
+    ASSERT_TRUE(r.has_value()) << r.error().ToString();
+    const RawJoint* j = FindRaw(r->skeleton.roots, "elbow");
+    EXPECT_NEAR(j->limit.min_rad, -160 * kDeg, 1e-12);
+    EXPECT_NEAR(j->limit.max_rad, -60 * kDeg, 1e-12);
+    EXPECT_EQ(r->kinematic_axes[0].min, 200.0);  // as written
+  }
+  {
+    // OpenRAVE's PUMA joint 2: -40..240 degrees is more than 180 from 0.
+    const auto r = Read(OneHinge("<limits><min>-40</min><max>240</max></limits>"));
+    ASSERT_TRUE(r.has_value());
+    const RawJoint* j = FindRaw(r->skeleton.roots, "elbow");
+    EXPECT_NEAR(j->limit.min_rad, -40 * kDeg, 1e-12);
+    EXPECT_NEAR(j->limit.max_rad, kPi, 1e-12);
+    EXPECT_TRUE(HasNote(*r, "is kept as -40..180")) << r->notes.front();
+  }
+  for (const char* free : {"", "<limits><min>-30</min></limits>",
+                           "<limits><min>-180</min><max>180</max></limits>"}) {
+    SCOPED_TRACE(free);
+    const auto r = Read(OneHinge(free));
+    ASSERT_TRUE(r.has_value());
+    const RawJoint* j = FindRaw(r->skeleton.roots, "elbow");
+    EXPECT_EQ(j->limit.type, JointType::kHinge);
+    EXPECT_NEAR(j->limit.min_rad, -kPi, 1e-15);
+    EXPECT_NEAR(j->limit.max_rad, kPi, 1e-15);
+  }
+}
+
+TEST(ColladaKinematicsTest, BadKinematicsGetLocatedErrors) {
+  struct Case {
+    std::string doc;
+    ErrorCode code;
+    const char* message;
+  };
+  const Case cases[] = {
+      {OneHinge("<limits><min>10</min><max>-10</max></limits>"), ErrorCode::kParse,
+       "<min> is above <max>"},
+      {OneHinge("<limits><min>ten</min></limits>"), ErrorCode::kParse, "not a finite number"},
+      {OneHinge("", "<attachment_full joint=\"m/nope\"><link/></attachment_full>"),
+       ErrorCode::kParse, "names no joint of kinematics model 'm'"},
+      {OneHinge("", "<attachment_full joint=\"m/r\"><scale>2 2 2</scale><link/></attachment_full>"),
+       ErrorCode::kParse, "not rigid"},
+      {Doc15("<library_joints><joint id=\"rj\"><revolute sid=\"a\"><axis>0 0 0</axis></revolute>"
+             "</joint></library_joints><library_kinematics_models><kinematics_model id=\"m\">"
+             "<technique_common><instance_joint url=\"#rj\" sid=\"r\"/><link><attachment_full "
+             "joint=\"m/r\"/></link></technique_common></kinematics_model>"
+             "</library_kinematics_models>"),
+       ErrorCode::kParse, "<axis> is zero"},
+      {Doc15("<library_kinematics_models><kinematics_model id=\"m\"><technique_common>"
+             "<instance_joint url=\"#missing\" sid=\"r\"/><link/></technique_common>"
+             "</kinematics_model></library_kinematics_models>"),
+       ErrorCode::kParse, "names no <joint>"},
+      {Doc15("<library_kinematics_models><kinematics_model id=\"m\"/></library_kinematics_models>"),
+       ErrorCode::kParse, "has no <technique_common>"},
+      {Doc15("<library_articulated_systems><articulated_system id=\"a\"><motion>"
+             "<instance_articulated_system url=\"#a\"/></motion></articulated_system>"
+             "</library_articulated_systems><library_kinematics_models><kinematics_model "
+             "id=\"m\"><technique_common><link/></technique_common></kinematics_model>"
+             "</library_kinematics_models><library_kinematics_scenes><kinematics_scene id=\"ks\">"
+             "<instance_articulated_system url=\"#a\"/></kinematics_scene>"
+             "</library_kinematics_scenes>",
+             "<scene><instance_kinematics_scene url=\"#ks\"/></scene>"),
+       ErrorCode::kParse, "(a cycle?)"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.message);
+    const auto r = Read(c.doc);
+    ASSERT_FALSE(r.has_value());
+    EXPECT_EQ(r.error().code, c.code) << r.error().ToString();
+    EXPECT_NE(r.error().message.find(c.message), std::string::npos) << r.error().ToString();
+    EXPECT_EQ(r.error().file, "kin.dae");
+    EXPECT_GT(r.error().line, 1) << r.error().ToString();
+  }
+}
+
+TEST(ColladaKinematicsTest, SourceAndRootOptions) {
+  ColladaReadOptions kin;
+  kin.source = ColladaSkeletonSource::kKinematicsModels;
+  // A visual-scene skeleton asked for its kinematics models.
+  const std::string visual =
+      "<?xml version=\"1.0\"?><COLLADA xmlns=\"http://www.collada.org/2005/11/COLLADASchema\" "
+      "version=\"1.4.1\"><asset/><library_visual_scenes><visual_scene id=\"S\"><node id=\"a\" "
+      "type=\"JOINT\"/></visual_scene></library_visual_scenes><scene><instance_visual_scene "
+      "url=\"#S\"/></scene></COLLADA>";
+  const auto none = Read(visual, kin);
+  ASSERT_FALSE(none.has_value());
+  EXPECT_EQ(none.error().code, ErrorCode::kNotFound);
+  EXPECT_NE(none.error().message.find("no <kinematics_model>"), std::string::npos);
+  // A kinematics document asked for its visual scene.
+  ColladaReadOptions vis;
+  vis.source = ColladaSkeletonSource::kVisualScene;
+  EXPECT_FALSE(Read(OneHinge(""), vis).has_value());
+  // Root chooses a model by id, or names the ones there are.
+  ColladaReadOptions root;
+  root.root = "m";
+  EXPECT_TRUE(Read(OneHinge(""), root).has_value());
+  root.root = "other";
+  const auto wrong = Read(OneHinge(""), root);
+  ASSERT_FALSE(wrong.has_value());
+  EXPECT_EQ(wrong.error().code, ErrorCode::kNotFound);
+  EXPECT_NE(wrong.error().message.find("(models: m)"), std::string::npos)
+      << wrong.error().ToString();
+}
+
+TEST(ColladaKinematicsTest, LinkTransformsFollowTheJointsMotion) {
+  // The leaf link is translated by (0 2 0) after the elbow's motion; a
+  // second joint below it sits there, so turning the elbow moves it.
+  const std::string doc = Doc15(
+      "<library_joints><joint id=\"rj\"><revolute sid=\"ax\"><axis>0 0 1</axis></revolute>"
+      "</joint></library_joints><library_kinematics_models><kinematics_model id=\"m\">"
+      "<technique_common><instance_joint url=\"#rj\" sid=\"r1\"/><instance_joint url=\"#rj\" "
+      "sid=\"r2\"/><link sid=\"base\"><attachment_full joint=\"m/r1\"><translate>1 0 0</translate>"
+      "<link sid=\"upper\"><translate>0 2 0</translate><attachment_full joint=\"m/r2\">"
+      "<translate>0 1 0</translate><link sid=\"lower\"/></attachment_full></link>"
+      "</attachment_full></link></technique_common></kinematics_model>"
+      "</library_kinematics_models>",
+      "", "0.5");
+  const auto r = Read(doc);
+  ASSERT_TRUE(r.has_value()) << r.error().ToString();
+  ASSERT_EQ(r->joints.size(), 3u);
+  // Half-metre units.
+  EXPECT_VEC3_NEAR(Find(*r, "r1")->model_position_m, Vec3(0.5, 0, 0), 1e-15);
+  EXPECT_VEC3_NEAR(Find(*r, "r2")->model_position_m, Vec3(0.5, 1.5, 0), 1e-15);
+  auto s = BuildSkeleton(r->skeleton);
+  ASSERT_TRUE(s.has_value());
+  Pose pose = Rest(*s);
+  pose.local_rotations[1] = Quat(Eigen::AngleAxisd(kPi / 2, Vec3::UnitZ()));
+  std::vector<Transform> models(3);
+  ASSERT_TRUE(LocalToModel(*s, pose, models));
+  EXPECT_VEC3_NEAR(models[2].translation_m, Vec3(0.5 - 1.5, 0, 0), 1e-12);
+}
+
+// ../shared/data ------------------------------------------------------------
+
+TEST(ColladaKinematicsConformanceTest, PumaArm) {
+  PB_REQUIRE_SHARED_DATA("collada/openrave/pumaarm.dae");
+  const auto r = LoadColladaSkeleton(testing::SharedDataPath("collada/openrave/pumaarm.dae"));
+  ASSERT_TRUE(r.has_value()) << r.error().ToString();
+  EXPECT_EQ(r->source, ColladaSkeletonSource::kKinematicsModels);
+  ASSERT_EQ(r->joints.size(), 7u);
+  const char* names[] = {"Base", "J0", "J1", "J2", "J3", "J4", "J5"};
+  for (size_t j = 0; j < 7; ++j) EXPECT_EQ(r->joints[j].name, names[j]);
+  // The file's limits, in degrees: J0 -160..160, J1 -223..43 (cut at
+  // -180), J2 -40..240 (cut at 180), J3 -130..180, J4 -100..100, J5 free.
+  const double lo[] = {-160, -180, -40, -130, -100, -180};
+  const double hi[] = {160, 43, 180, 180, 100, 180};
+  for (int k = 0; k < 6; ++k) {
+    SCOPED_TRACE(k);
+    const RawJoint* j = FindRaw(r->skeleton.roots, "J" + std::to_string(k));
+    ASSERT_NE(j, nullptr);
+    EXPECT_EQ(j->limit.type, JointType::kHinge);
+    EXPECT_VEC3_NEAR(j->limit.hinge_axis, Vec3::UnitZ(), 1e-15);
+    EXPECT_NEAR(j->limit.min_rad, lo[k] * kDeg, 1e-12);
+    EXPECT_NEAR(j->limit.max_rad, hi[k] * kDeg, 1e-12);
+  }
+  // The manipulator OpenRAVE writes as an extra is the chain.
+  ASSERT_EQ(r->skeleton.chains.size(), 1u);
+  const RawChain& arm = r->skeleton.chains[0];
+  EXPECT_EQ(arm.name, "arm_nogripper");
+  EXPECT_EQ(arm.root, "J0");
+  EXPECT_EQ(arm.tip, "J5");
+  EXPECT_VEC3_NEAR(arm.effector_offset_m, Vec3(0, 0, 0.094), 1e-15);
+  // Frames worked out from the file's attachments (Z_UP, so z becomes y):
+  // J0 at z 1.371; J1 0.2435 along y from it, turned -90 about x; J2
+  // 0.4318 along x and -0.0934 along y of J1's link, which turns back +90.
+  const Eigen::Matrix4d z_up_to_y_up = r->document_to_model;
+  auto T = [](double x, double y, double z) {
+    Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+    m.topRightCorner<3, 1>() = Vec3(x, y, z);
+    return m;
+  };
+  auto Rx = [](double deg) {
+    Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+    m.topLeftCorner<3, 3>() = Eigen::AngleAxisd(deg * kDeg, Vec3::UnitX()).toRotationMatrix();
+    return m;
+  };
+  auto Position = [](const Eigen::Matrix4d& m) -> Vec3 { return m.topRightCorner<3, 1>(); };
+  const Eigen::Matrix4d j0 = T(0, 0, 1.371);
+  const Eigen::Matrix4d j1 = j0 * T(0, 0.2435, 0) * Rx(-90);
+  const Eigen::Matrix4d j2 = j1 * Rx(90) * T(0.4318, -0.0934, 0) * Rx(-90);
+  EXPECT_VEC3_NEAR(Find(*r, "J0")->model_position_m,
+                   Position(z_up_to_y_up * j0), 1e-12);
+  EXPECT_VEC3_NEAR(Find(*r, "J1")->model_position_m,
+                   Position(z_up_to_y_up * j1), 1e-12);
+  EXPECT_VEC3_NEAR(Find(*r, "J2")->model_position_m,
+                   Position(z_up_to_y_up * j2), 1e-12);
+  // And the built skeleton's FK at rest puts every joint there.
+  auto s = BuildSkeleton(r->skeleton);
+  ASSERT_TRUE(s.has_value()) << s.error().ToString();
+  const auto fk = RestPositions(*s);
+  for (const ColladaJoint& j : r->joints) EXPECT_VEC3_NEAR(fk.at(j.name), j.model_position_m, 1e-12);
+  EXPECT_EQ(s->FindChain("arm_nogripper")->joints.size(), 6u);
+}
+
+TEST(ColladaKinematicsConformanceTest, KhronosGripper) {
+  // kin15_link_rotate_translate: the root link is turned 45 degrees about y
+  // and raised 2 mm; the prismatic j1 sits 525 mm along its x, the two
+  // revolute fingers j2 and j3 another 525 mm on (j3 flipped about x).
+  PB_REQUIRE_SHARED_DATA("collada/cts/kin15_link_rotate_translate.dae");
+  const auto r = LoadColladaSkeleton(
+      testing::SharedDataPath("collada/cts/kin15_link_rotate_translate.dae"));
+  ASSERT_TRUE(r.has_value()) << r.error().ToString();
+  ASSERT_EQ(r->joints.size(), 4u);
+  EXPECT_EQ(r->joints[0].name, "KIN_GREIFER");
+  const Eigen::Matrix3d ry = Eigen::AngleAxisd(45 * kDeg, Vec3::UnitY()).toRotationMatrix();
+  const Vec3 root = ry * Vec3(0, 0.002, 0);
+  EXPECT_VEC3_NEAR(r->joints[0].model_position_m, root, 1e-15);
+  EXPECT_VEC3_NEAR(Find(*r, "j1")->model_position_m, root + ry * Vec3(0.525, 0, 0), 1e-15);
+  EXPECT_VEC3_NEAR(Find(*r, "j2")->model_position_m, root + ry * Vec3(1.05, 0, 0), 1e-15);
+  EXPECT_VEC3_NEAR(Find(*r, "j3")->model_position_m, root + ry * Vec3(1.05, 0, 0), 1e-15);
+  // j1 is prismatic: locked, with a note; j2 and j3 turn -15..15 degrees.
+  const RawJoint* j1 = FindRaw(r->skeleton.roots, "j1");
+  EXPECT_EQ(j1->limit.type, JointType::kHinge);
+  EXPECT_EQ(j1->limit.min_rad, 0.0);
+  EXPECT_EQ(j1->limit.max_rad, 0.0);
+  EXPECT_TRUE(HasNote(*r, "\"j1\" is prismatic"));
+  EXPECT_NEAR(r->kinematic_axes[0].max.value(), 0.0, 0.0);
+  EXPECT_NEAR(r->kinematic_axes[0].min.value(), -500.0, 0.0);
+  for (const char* finger : {"j2", "j3"}) {
+    const RawJoint* j = FindRaw(r->skeleton.roots, finger);
+    EXPECT_NEAR(j->limit.min_rad, -15 * kDeg, 1e-15);
+    EXPECT_NEAR(j->limit.max_rad, 15 * kDeg, 1e-15);
+  }
+  // Two leaves: a chain to each.
+  ASSERT_EQ(r->skeleton.chains.size(), 2u);
+  EXPECT_EQ(r->skeleton.chains[0].name, "KIN_GREIFER/j2");
+  EXPECT_EQ(r->skeleton.chains[0].root, "j1");
+  EXPECT_EQ(r->skeleton.chains[1].tip, "j3");
+  EXPECT_TRUE(BuildSkeleton(r->skeleton).has_value());
+}
+
+TEST(ColladaKinematicsConformanceTest, CompoundJointsGiveOneJointPerAxis) {
+  for (const char* file : {"cts/kin15_library_joints_compound.dae",
+                           "cts/kin15_library_joints_revolute_limit.dae",
+                           "cts/kin15_kmodel_prismatic_limit.dae"}) {
+    SCOPED_TRACE(file);
+    PB_REQUIRE_SHARED_DATA(std::string("collada/") + file);
+    const auto r = LoadColladaSkeleton(testing::SharedDataPath(std::string("collada/") + file));
+    ASSERT_TRUE(r.has_value()) << r.error().ToString();
+    const bool prismatic = std::string(file).find("prismatic") != std::string::npos;
+    const std::string j = prismatic ? "j1" : "j2";
+    // Three axes at one place, each the child of the one before.
+    const ColladaJoint* a1 = Find(*r, j + ".axis1");
+    const ColladaJoint* a2 = Find(*r, j + ".axis2");
+    const ColladaJoint* a3 = Find(*r, j + ".axis3");
+    ASSERT_TRUE(a1 && a2 && a3);
+    EXPECT_EQ(r->joints[static_cast<size_t>(a3->parent)].name, j + ".axis2");
+    EXPECT_EQ(r->joints[static_cast<size_t>(a2->parent)].name, j + ".axis1");
+    EXPECT_VEC3_NEAR(a1->model_position_m, Vec3(0.525, 0, 0), 1e-15);
+    EXPECT_VEC3_NEAR(a3->model_position_m, Vec3(0.525, 0, 0), 1e-15);
+    const RawJoint* r2 = FindRaw(r->skeleton.roots, j + ".axis2");
+    EXPECT_VEC3_NEAR(r2->limit.hinge_axis, Vec3::UnitY(), 1e-15);
+    if (prismatic) {
+      EXPECT_EQ(r2->limit.max_rad, 0.0);
+    } else if (std::string(file).find("revolute_limit") != std::string::npos) {
+      // axis1 -15..15; axis2 and axis3 give one bound each: free.
+      EXPECT_NEAR(FindRaw(r->skeleton.roots, "j2.axis1")->limit.max_rad, 15 * kDeg, 1e-15);
+      EXPECT_NEAR(r2->limit.max_rad, kPi, 1e-15);
+      EXPECT_TRUE(HasNote(*r, "one bound only"));
+    }
+    EXPECT_TRUE(BuildSkeleton(r->skeleton).has_value());
+  }
+}
+
+}  // namespace
+}  // namespace pb
