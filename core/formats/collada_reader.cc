@@ -82,6 +82,7 @@ class Reader {
   // error that says what the document has.
   Result<ColladaSkeleton> Fallback(pugi::xml_node root, pugi::xml_node scene);
   Result<ColladaSkeleton> ReadKinematics(pugi::xml_node root);
+  void AdoptKinematics(pugi::xml_node root);
 
   std::string file_;
   ColladaReadOptions options_;
@@ -759,11 +760,61 @@ Result<ColladaSkeleton> Reader::Run(std::string_view bytes) {
   if (!HasJoints()) return Fallback(root, scene);
   auto built = BuildJoints(root, scene);
   if (!built) return Fail(built.error());
-  if (HasKinematicsModel(root)) {
-    Note("the document also has kinematics models; the skeleton comes from the visual "
-         "scene's joints (ColladaSkeletonSource::kKinematicsModels reads the models)");
-  }
+  if (HasKinematicsModel(root)) AdoptKinematics(root);
   return std::move(out_);
+}
+
+// A document with both: when its kinematics model mirrors the visual
+// joints (same names, parents and places, as posebridge's 1.5 export
+// writes), the skeleton takes the model's limits and chains.
+void Reader::AdoptKinematics(pugi::xml_node root) {
+  ColladaSkeleton model;
+  model.unit_m = out_.unit_m;
+  model.document_to_model = out_.document_to_model;
+  ColladaReadOptions options = options_;
+  options.root.clear();
+  std::string differs;
+  if (auto r = ReadKinematicsSkeleton(root, ids_, file_, utf8_, options, &model); !r) {
+    differs = "they do not read: " + r.error().message;
+  } else if (model.joints.size() != out_.joints.size()) {
+    differs = "they have " + std::to_string(model.joints.size()) + " joints, the scene " +
+              std::to_string(out_.joints.size());
+  } else {
+    for (size_t j = 0; j < model.joints.size() && differs.empty(); ++j) {
+      const ColladaJoint& a = out_.joints[j];
+      const ColladaJoint& b = model.joints[j];
+      const auto parent_name = [](const ColladaSkeleton& s, int p) {
+        return p < 0 ? std::string() : s.joints[static_cast<size_t>(p)].name;
+      };
+      if (a.name != b.name || parent_name(out_, a.parent) != parent_name(model, b.parent)) {
+        differs = "joint " + std::to_string(j + 1) + " is \"" + b.name + "\" there, \"" +
+                  a.name + "\" in the scene";
+      } else if ((a.model_matrix - b.model_matrix).cwiseAbs().maxCoeff() > 1e-6) {
+        differs = "joint \"" + a.name + "\" is elsewhere there";
+      }
+    }
+  }
+  if (!differs.empty()) {
+    Note("the document also has kinematics models, which do not mirror the visual scene's "
+         "joints (" + differs + "); their limits and chains are not applied "
+         "(ColladaSkeletonSource::kKinematicsModels reads the models)");
+    return;
+  }
+  std::unordered_map<std::string, const RawJoint*> limits;
+  auto index = [&](auto&& self, const RawJoint& j) -> void {
+    limits[j.name] = &j;
+    for (const RawJoint& c : j.children) self(self, c);
+  };
+  for (const RawJoint& r : model.skeleton.roots) index(index, r);
+  auto apply = [&](auto&& self, RawJoint& j) -> void {
+    j.limit = limits.at(j.name)->limit;
+    for (RawJoint& c : j.children) self(self, c);
+  };
+  for (RawJoint& r : out_.skeleton.roots) apply(apply, r);
+  out_.skeleton.chains = std::move(model.skeleton.chains);
+  out_.kinematic_axes = std::move(model.kinematic_axes);
+  Note("joint limits and chains come from the kinematics model, which mirrors the visual "
+       "scene's joints");
 }
 
 bool Reader::HasJoints() const {

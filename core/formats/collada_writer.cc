@@ -6,11 +6,14 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <initializer_list>
+#include <optional>
 #include <string_view>
 #include <unordered_set>
 #include <utility>
 #include <vector>
 
+#include <Eigen/Geometry>
 #include <pugixml.hpp>
 
 #include "core/io/file.h"
@@ -20,6 +23,9 @@ namespace {
 
 constexpr const char* kColladaNamespace =
     "http://www.collada.org/2005/11/COLLADASchema";
+constexpr const char* kCollada15Namespace =
+    "http://www.collada.org/2008/03/COLLADASchema";
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 // Frame-number rounding slack: start_s * fps that lands 1e-9 above an integer
 // through floating-point noise (0.28 * 25 = 7.000000000000001) still starts at
@@ -143,6 +149,170 @@ struct StringWriter : pugi::xml_writer {
   }
 };
 
+// COLLADA 1.5 sids may hold no '.' (nor '/'); ids may.
+std::string Sid(const std::string& id) {
+  std::string sid = id;
+  std::replace(sid.begin(), sid.end(), '.', '_');
+  return sid;
+}
+
+std::string Numbers(std::initializer_list<double> values) {
+  std::string out;
+  for (double v : values) {
+    if (!out.empty()) out += ' ';
+    AppendNumber(out, v);
+  }
+  return out;
+}
+
+void AppendRigid(pugi::xml_node parent, const Transform& t) {
+  SetText(Child(parent, "translate"),
+          Numbers({t.translation_m.x(), t.translation_m.y(), t.translation_m.z()}));
+  const Eigen::AngleAxisd aa(t.rotation);
+  SetText(Child(parent, "rotate"),
+          Numbers({aa.axis().x(), aa.axis().y(), aa.axis().z(), aa.angle() * kRadToDeg}));
+}
+
+void AppendRevolute(pugi::xml_node joint, const char* sid, const Vec3& axis,
+                    std::optional<std::pair<double, double>> limits_rad) {
+  pugi::xml_node revolute = Child(joint, "revolute");
+  revolute.append_attribute("sid") = sid;
+  SetText(Child(revolute, "axis"), Numbers({axis.x(), axis.y(), axis.z()}));
+  if (!limits_rad) return;
+  pugi::xml_node limits = Child(revolute, "limits");
+  SetText(Child(limits, "min"), Numbers({limits_rad->first * kRadToDeg}));
+  SetText(Child(limits, "max"), Numbers({limits_rad->second * kRadToDeg}));
+}
+
+// The <joint> of one skeleton joint (see the header for the mapping).
+void AppendJoint(pugi::xml_node library, const std::string& id, const std::string& name,
+                 const JointLimit& limit) {
+  pugi::xml_node joint = Child(library, "joint");
+  joint.append_attribute("id") = id.c_str();
+  joint.append_attribute("name") = name.c_str();
+  if (limit.type == JointType::kHinge) {
+    AppendRevolute(joint, "axis", limit.hinge_axis, std::pair{limit.min_rad, limit.max_rad});
+    return;
+  }
+  pugi::xml_node exact;
+  if (limit.type == JointType::kBall) {
+    const Vec3 b = limit.twist_axis.cross(limit.swing_axis_a);
+    AppendRevolute(joint, "twist", limit.twist_axis,
+                   std::pair{limit.twist_min_rad, limit.twist_max_rad});
+    AppendRevolute(joint, "swing_a", limit.swing_axis_a,
+                   std::pair{-limit.swing_a_neg_rad, limit.swing_a_pos_rad});
+    AppendRevolute(joint, "swing_b", b, std::pair{-limit.swing_b_neg_rad, limit.swing_b_pos_rad});
+  } else {
+    AppendRevolute(joint, "x", Vec3::UnitX(), std::nullopt);
+    AppendRevolute(joint, "y", Vec3::UnitY(), std::nullopt);
+    AppendRevolute(joint, "z", Vec3::UnitZ(), std::nullopt);
+  }
+  pugi::xml_node extra = Child(joint, "extra");
+  extra.append_attribute("type") = "posebridge-limit";
+  pugi::xml_node technique = Child(extra, "technique");
+  technique.append_attribute("profile") = "posebridge";
+  if (limit.type == JointType::kFree) {
+    Child(technique, "free_limit");
+    return;
+  }
+  exact = Child(technique, "ball_limit");
+  const Vec3& t = limit.twist_axis;
+  const Vec3& a = limit.swing_axis_a;
+  exact.append_attribute("twist_axis") = Numbers({t.x(), t.y(), t.z()}).c_str();
+  exact.append_attribute("swing_axis_a") = Numbers({a.x(), a.y(), a.z()}).c_str();
+  exact.append_attribute("swing_a_rad") =
+      Numbers({limit.swing_a_neg_rad, limit.swing_a_pos_rad}).c_str();
+  exact.append_attribute("swing_b_rad") =
+      Numbers({limit.swing_b_neg_rad, limit.swing_b_pos_rad}).c_str();
+  exact.append_attribute("twist_rad") = Numbers({limit.twist_min_rad, limit.twist_max_rad}).c_str();
+}
+
+// <library_joints>, <library_kinematics_models>,
+// <library_articulated_systems> (one per chain) and
+// <library_kinematics_scenes>, after the visual scene; returns the
+// kinematics scene's id.
+Result<std::string> AppendKinematics(pugi::xml_node root, const Skeleton& skeleton,
+                                     const std::vector<std::string>& joint_ids, IdAllocator& ids) {
+  const auto parents = skeleton.parents();
+  const auto rest = skeleton.rest_locals();
+  const auto n = static_cast<size_t>(skeleton.num_joints());
+  for (const Chain& chain : skeleton.chains()) {
+    if (parents[static_cast<size_t>(chain.joints.front())] == Skeleton::kNoParent) {
+      return Fail(ErrorCode::kInvalidArgument,
+                  "COLLADA 1.5 export: chain '" + chain.name + "' starts at the root joint '" +
+                      skeleton.name(chain.joints.front()) +
+                      "'; a kinematics chain starts below a link (<frame_origin>), and a "
+                      "root has none above it");
+    }
+  }
+  const std::string model_id = ids.Take("posebridge-kinematics");
+  pugi::xml_node joints = Child(root, "library_joints");
+  pugi::xml_node model = Child(Child(root, "library_kinematics_models"), "kinematics_model");
+  model.append_attribute("id") = model_id.c_str();
+  model.append_attribute("name") = "posebridge skeleton";
+  pugi::xml_node common = Child(model, "technique_common");
+  for (size_t j = 0; j < n; ++j) {
+    if (parents[j] == Skeleton::kNoParent) continue;
+    const std::string joint_id = ids.Take(joint_ids[j] + "-joint");
+    AppendJoint(joints, joint_id, joint_ids[j], skeleton.limits()[j]);
+    pugi::xml_node instance = Child(common, "instance_joint");
+    instance.append_attribute("url") = ("#" + joint_id).c_str();
+    instance.append_attribute("sid") = Sid(joint_ids[j]).c_str();
+    instance.append_attribute("name") = joint_ids[j].c_str();
+  }
+  if (!joints.first_child()) root.remove_child(joints);  // joint+: none for lone roots
+  // The links nest as the joints do; parents come first in the flat order.
+  std::vector<pugi::xml_node> links(n);
+  for (size_t j = 0; j < n; ++j) {
+    const int p = parents[j];
+    pugi::xml_node link;
+    if (p == Skeleton::kNoParent) {
+      link = Child(common, "link");
+      AppendRigid(link, rest[j]);
+    } else {
+      pugi::xml_node attachment = Child(links[static_cast<size_t>(p)], "attachment_full");
+      attachment.append_attribute("joint") = (model_id + "/" + Sid(joint_ids[j])).c_str();
+      AppendRigid(attachment, rest[j]);
+      link = Child(attachment, "link");
+    }
+    link.append_attribute("sid") = Sid(joint_ids[j]).c_str();
+    link.append_attribute("name") = joint_ids[j].c_str();
+    links[j] = link;
+  }
+  pugi::xml_node systems = Child(root, "library_articulated_systems");
+  std::vector<std::string> system_ids;
+  for (const Chain& chain : skeleton.chains()) {
+    const std::string id = ids.Take(ToNcName(chain.name) + "-chain");
+    system_ids.push_back(id);
+    pugi::xml_node system = Child(systems, "articulated_system");
+    system.append_attribute("id") = id.c_str();
+    system.append_attribute("name") = chain.name.c_str();
+    pugi::xml_node kinematics = Child(system, "kinematics");
+    Child(kinematics, "instance_kinematics_model").append_attribute("url") =
+        ("#" + model_id).c_str();
+    pugi::xml_node technique = Child(kinematics, "technique_common");
+    const auto above = static_cast<size_t>(parents[static_cast<size_t>(chain.joints.front())]);
+    Child(technique, "frame_origin").append_attribute("link") =
+        (model_id + "/" + Sid(joint_ids[above])).c_str();
+    pugi::xml_node tip = Child(technique, "frame_tip");
+    tip.append_attribute("link") =
+        (model_id + "/" + Sid(joint_ids[static_cast<size_t>(chain.joints.back())])).c_str();
+    const Vec3& e = chain.effector_offset_m;
+    SetText(Child(tip, "translate"), Numbers({e.x(), e.y(), e.z()}));
+  }
+  if (!systems.first_child()) root.remove_child(systems);
+  const std::string scene_id = ids.Take("posebridge-kinematics-scene");
+  pugi::xml_node scene = Child(Child(root, "library_kinematics_scenes"), "kinematics_scene");
+  scene.append_attribute("id") = scene_id.c_str();
+  pugi::xml_node instance = Child(scene, "instance_kinematics_model");
+  instance.append_attribute("url") = ("#" + model_id).c_str();
+  instance.append_attribute("sid") = "model";
+  for (const std::string& id : system_ids) {
+    Child(scene, "instance_articulated_system").append_attribute("url") = ("#" + id).c_str();
+  }
+  return scene_id;
+}
+
 }  // namespace
 
 Result<std::string> WriteColladaAnimation(const Skeleton& skeleton,
@@ -226,8 +396,9 @@ Result<std::string> WriteColladaAnimation(const Skeleton& skeleton,
   decl.append_attribute("version") = "1.0";
   decl.append_attribute("encoding") = "utf-8";
   pugi::xml_node root = Child(doc, "COLLADA");
-  root.append_attribute("xmlns") = kColladaNamespace;
-  root.append_attribute("version") = "1.4.1";
+  const bool v15 = options.version == ColladaVersion::k150;
+  root.append_attribute("xmlns") = v15 ? kCollada15Namespace : kColladaNamespace;
+  root.append_attribute("version") = v15 ? "1.5.0" : "1.4.1";
 
   pugi::xml_node asset = Child(root, "asset");
   pugi::xml_node contributor = Child(asset, "contributor");
@@ -314,7 +485,7 @@ Result<std::string> WriteColladaAnimation(const Skeleton& skeleton,
     pugi::xml_node node = Child(parent, "node");
     node.append_attribute("id") = joint_ids[j].c_str();
     node.append_attribute("name") = joint_ids[j].c_str();
-    node.append_attribute("sid") = joint_ids[j].c_str();
+    node.append_attribute("sid") = (v15 ? Sid(joint_ids[j]) : joint_ids[j]).c_str();
     node.append_attribute("type") = "JOINT";
     pugi::xml_node matrix = Child(node, "matrix");
     matrix.append_attribute("sid") = "transform";
@@ -324,9 +495,18 @@ Result<std::string> WriteColladaAnimation(const Skeleton& skeleton,
     nodes[j] = node;
   }
 
-  pugi::xml_node instance =
-      Child(Child(root, "scene"), "instance_visual_scene");
-  instance.append_attribute("url") = "#Scene";
+  std::string kinematics_scene;
+  if (v15) {
+    auto k = AppendKinematics(root, skeleton, joint_ids, ids);
+    if (!k) return Fail(k.error());
+    kinematics_scene = *k;
+  }
+  pugi::xml_node scene_element = Child(root, "scene");
+  Child(scene_element, "instance_visual_scene").append_attribute("url") = "#Scene";
+  if (v15) {
+    Child(scene_element, "instance_kinematics_scene").append_attribute("url") =
+        ("#" + kinematics_scene).c_str();
+  }
 
   StringWriter writer;
   doc.save(writer, "  ", pugi::format_default, pugi::encoding_utf8);

@@ -13,6 +13,24 @@
 // 1e-4 m of posebridge FK at every frame; see
 // tests/core/formats/blender_roundtrip_test.cc). Units are metres, Y up.
 //
+// COLLADA 1.5 (ColladaVersion::k150): the same visual scene and animation
+// in the 1.5 namespace, plus the skeleton as a kinematics model that
+// ReadColladaSkeleton() reads back into the same chains and limits. Every
+// joint below a root is a <link> hung from its parent's by an
+// <attachment_full> at the joint's rest transform; its <joint> in
+// <library_joints> is a <revolute> about the hinge axis with the limits in
+// degrees for a hinge, and three <revolute>s (twist, swing a, swing b, with
+// the swing-twist ranges) for a ball or (unlimited, x y z) for a free
+// joint. Because three Euler-like axes only approximate a swing-twist
+// ellipse, such joints also carry the exact limit in an
+// <extra><technique profile="posebridge">, which posebridge reads and other
+// tools ignore. Each chain is an <articulated_system> whose <frame_origin>
+// is the link above the chain's root and whose <frame_tip> is the tip's
+// link translated by the end-effector offset. A chain that starts at a
+// root joint has no link above it and fails the export (kInvalidArgument);
+// a root joint's own limit is not written (a root link has no joint). The
+// document validates against the official COLLADA 1.5 schema.
+//
 // Joint names that are not XML NCNames are rewritten ('_' for each bad
 // character, a numeric suffix when that collides) in the id, sid and name
 // attributes; names of the default humanoid are kept as they are.
@@ -30,6 +48,14 @@
 
 namespace pb {
 
+enum class ColladaVersion {
+  // COLLADA 1.4.1: what Blender, Maya and assimp read (default).
+  k141,
+  // COLLADA 1.5.0 with the skeleton's chains and joint limits as a
+  // kinematics model (see the header comment).
+  k150,
+};
+
 struct ColladaExportOptions {
   // Sampling rate (frames per second, finite, > 0). Samples lie at the
   // integer frames k/fps from floor(start_s * fps) to ceil(end_s * fps).
@@ -37,6 +63,7 @@ struct ColladaExportOptions {
   // The exported time range; default: the first and the last key time.
   std::optional<double> start_s, end_s;
   Interpolation interpolation = Interpolation::kSlerp;
+  ColladaVersion version = ColladaVersion::k141;
   // Free text for <asset><contributor><comments> (e.g. the ANVIL file and
   // track the animation came from). Left out when empty.
   std::string source_comment;

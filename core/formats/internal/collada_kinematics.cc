@@ -77,6 +77,7 @@ class KinematicsReader {
   Result<JointLimit> RevoluteLimit(pugi::xml_node axis_element, const Vec3& axis,
                                    const std::string& joint_name, ColladaKinematicAxis* record);
   Result<int> AddJoint(KJoint joint);
+  Result<JointLimit> ReadPosebridgeLimit(pugi::xml_node limit) const;
   const KLink* FindLink(const std::string& ref) const;
   void AddChain(const std::string& name, pugi::xml_node origin, pugi::xml_node tip);
   Result<void> ReadChains();
@@ -114,6 +115,20 @@ std::string Degrees(double rad) {
   char buffer[32];
   std::snprintf(buffer, sizeof buffer, "%.6g", rad / kDegree);
   return buffer;
+}
+
+// <extra><technique profile="posebridge"><ball_limit|free_limit> of a
+// <joint>, as posebridge's writer puts it (core/formats/collada_writer.h).
+pugi::xml_node PosebridgeLimit(pugi::xml_node joint) {
+  for (pugi::xml_node e = joint.first_child(); e; e = e.next_sibling()) {
+    if (!Is(e, "extra")) continue;
+    for (pugi::xml_node t = e.first_child(); t; t = t.next_sibling()) {
+      if (!Is(t, "technique") || Attr(t, "profile") != "posebridge") continue;
+      if (pugi::xml_node l = Child(t, "ball_limit")) return l;
+      if (pugi::xml_node l = Child(t, "free_limit")) return l;
+    }
+  }
+  return {};
 }
 
 Result<std::vector<pugi::xml_node>> KinematicsReader::Models() {
@@ -357,6 +372,33 @@ Result<JointLimit> KinematicsReader::RevoluteLimit(pugi::xml_node axis_element, 
   return JointLimit::Hinge(axis, lo, hi);
 }
 
+Result<JointLimit> KinematicsReader::ReadPosebridgeLimit(pugi::xml_node limit) const {
+  if (Is(limit, "free_limit")) return JointLimit::Free();
+  double v[12];
+  const std::pair<const char*, int> attributes[] = {
+      {"twist_axis", 3}, {"swing_axis_a", 3}, {"swing_a_rad", 2}, {"swing_b_rad", 2},
+      {"twist_rad", 2}};
+  int at = 0;
+  for (const auto& [name, count] : attributes) {
+    const std::vector<std::string_view> tokens = Tokens(limit.attribute(name).value());
+    bool ok = tokens.size() == static_cast<size_t>(count);
+    for (size_t i = 0; ok && i < tokens.size(); ++i) ok = ParseNumber(tokens[i], &v[at + static_cast<int>(i)]);
+    if (!ok) {
+      return Fail(At(ErrorCode::kParse,
+                     std::string("<ball_limit> ") + name + " needs " + std::to_string(count) +
+                         " finite numbers, has \"" + limit.attribute(name).value() + "\"",
+                     limit));
+    }
+    at += count;
+  }
+  const Vec3 twist(v[0], v[1], v[2]), a(v[3], v[4], v[5]);
+  if (!(twist.norm() > 1e-12) || !(a.cross(twist).norm() > 1e-12 * a.norm() * twist.norm())) {
+    return Fail(At(ErrorCode::kParse,
+                   "<ball_limit>: the axes must be non-zero and not parallel", limit));
+  }
+  return JointLimit::Ball(twist, a, v[6], v[7], v[8], v[9], v[10], v[11]);
+}
+
 Result<void> KinematicsReader::Attach(pugi::xml_node attachment, size_t link) {
   const std::string ref = Attr(attachment, "joint");
   const size_t slash = ref.rfind('/');
@@ -383,7 +425,27 @@ Result<void> KinematicsReader::Attach(pugi::xml_node attachment, size_t link) {
                    "<joint> \"" + joint.name + "\" has no <revolute> or <prismatic> axis",
                    joint.joint));
   }
+  // posebridge's own export carries a ball or free joint's exact limit;
+  // the joint is then one joint, whatever its axes say.
+  const pugi::xml_node exact = PosebridgeLimit(joint.joint);
   int previous = parent_link.frame_joint;
+  int exact_joint = -1;
+  if (exact) {
+    auto limit = ReadPosebridgeLimit(exact);
+    if (!limit) return Fail(limit.error());
+    KJoint j;
+    j.base_name = joint.name;
+    j.sid = sid;
+    j.collada_name = Attr(joint.joint, "name");
+    j.parent = previous;
+    j.depth = joints_[static_cast<size_t>(previous)].depth + 1;
+    j.world = world;
+    j.element = attachment;
+    j.limit = *limit;
+    auto index = AddJoint(std::move(j));
+    if (!index) return Fail(index.error());
+    exact_joint = previous = *index;
+  }
   for (size_t k = 0; k < axes.size(); ++k) {
     const pugi::xml_node a = axes[k];
     const pugi::xml_node axis_text = Child(a, "axis");
@@ -407,14 +469,19 @@ Result<void> KinematicsReader::Attach(pugi::xml_node attachment, size_t link) {
     j.base_name = axes.size() == 1 ? joint.name
                   : !record.axis_sid.empty() ? joint.name + "." + record.axis_sid
                                              : joint.name + "." + std::to_string(k + 1);
+    auto limit = RevoluteLimit(a, record.axis, exact ? joint.name : j.base_name, &record);
+    if (!limit) return Fail(limit.error());
+    if (exact_joint >= 0) {
+      record.joint = exact_joint;
+      out_->kinematic_axes.push_back(std::move(record));
+      continue;
+    }
     j.sid = sid;
     j.collada_name = Attr(joint.joint, "name");
     j.parent = previous;
     j.depth = joints_[static_cast<size_t>(previous)].depth + 1;
     j.world = k == 0 ? world : joints_[static_cast<size_t>(previous)].world;
     j.element = k == 0 ? attachment : a;
-    auto limit = RevoluteLimit(a, record.axis, j.base_name, &record);
-    if (!limit) return Fail(limit.error());
     j.limit = *limit;
     if (record.type == ColladaAxisType::kPrismatic) {
       Note("joint \"" + j.base_name +

@@ -214,6 +214,23 @@ TEST_F(ColladaBlenderRoundTripTest, BoneHeadsFollowFkAtEveryFrameAndBetween) {
             << " m between frames\n";
 }
 
+TEST_F(ColladaBlenderRoundTripTest, Collada15ExportWithKinematicsImportsAlike) {
+  // The 1.5 document adds a kinematics model; Blender reads its visual
+  // scene and animation as it reads 1.4.1.
+  const Skeleton s = DefaultHumanoid();
+  const KeyPoseTrack track = GestureTrack(s);
+  ColladaExportOptions options;
+  options.version = ColladaVersion::k150;
+  std::vector<double> times;
+  for (int k = 0; k <= 55; ++k) times.push_back(k / 25.0);
+  RoundTrip rt;
+  ASSERT_NO_FATAL_FAILURE(RunBlender(blender_, "humanoid15", s, track, options, times, rt));
+  EXPECT_EQ(rt.result.at("armatures").size(), 1u);
+  const std::vector<double> errors_m = ExpectHeadsMatchFk(s, track, rt);
+  std::cout << "COLLADA 1.5: max bone-head error vs FK: "
+            << *std::max_element(errors_m.begin(), errors_m.end()) << " m at the 56 frames\n";
+}
+
 TEST_F(ColladaBlenderRoundTripTest, OtherFrameRateAndHeldPosesOutsideTheKeys) {
   const Skeleton s = DefaultHumanoid();
   const KeyPoseTrack track = GestureTrack(s);

@@ -36,6 +36,8 @@
 #include <vector>
 
 #include "core/formats/collada_reader.h"
+#include "core/formats/collada_writer.h"
+#include "core/skeleton/default_humanoid.h"
 #include "tests/helpers/gtest_math.h"
 #include "tests/helpers/test_data.h"
 
@@ -299,6 +301,27 @@ TEST(ColladaAssimpTest, PumaArmKinematicsAgreeWithItsVisualScene) {
   }
   std::printf("[ assimp   ] %-40s %2zu joints, largest difference %.3g m\n",
               "openrave/pumaarm.dae (kinematics)", ours->joints.size(), worst);
+}
+
+// Our COLLADA 1.5 export (a kinematics model beside the visual scene):
+// assimp reads the JOINT nodes where we put them.
+TEST(ColladaAssimpTest, Collada15ExportAgreesWithAssimp) {
+  const Skeleton s = DefaultHumanoid();
+  KeyPoseTrack track;
+  KeyPose key;
+  key.pose = Pose::Rest(s);
+  ASSERT_TRUE(track.Insert(s, key).has_value());
+  ColladaExportOptions options;
+  options.version = ColladaVersion::k150;
+  const std::string dir = testing::TempDir("assimp15");
+  const std::string path = dir + "/humanoid15.dae";
+  ASSERT_TRUE(SaveColladaAnimation(path, s, track, options).has_value());
+  const auto ours = LoadColladaSkeleton(path);
+  ASSERT_TRUE(ours.has_value()) << ours.error().ToString();
+  ASSERT_EQ(ours->skeleton.chains.size(), s.chains().size());
+  const AssimpScene theirs = ImportInChild(path);
+  ASSERT_TRUE(theirs.ok) << theirs.failure;
+  ExpectAgrees("humanoid export, COLLADA 1.5", *ours, theirs);
 }
 
 TEST(ColladaAssimpTest, ChildProcessSurvivesAssimpCrashes) {

@@ -13,9 +13,13 @@
 #include <string>
 
 #include "core/formats/collada_reader.h"
+#include "core/formats/collada_writer.h"
+#include "core/io/file.h"
+#include "core/skeleton/default_humanoid.h"
 #include "core/kinematics/forward_kinematics.h"
 #include "core/kinematics/ik_solver.h"
 #include "core/skeleton/skeleton_builder.h"
+#include "tests/helpers/collada_schema.h"
 #include "tests/helpers/gtest_math.h"
 #include "tests/helpers/test_data.h"
 
@@ -404,6 +408,157 @@ TEST(ColladaKinematicsConformanceTest, CompoundJointsGiveOneJointPerAxis) {
     }
     EXPECT_TRUE(BuildSkeleton(r->skeleton).has_value());
   }
+}
+
+// COLLADA 1.5 export: chains and limits out and back -------------------------
+
+void ExpectSameLimit(const JointLimit& a, const JointLimit& b, const std::string& joint) {
+  SCOPED_TRACE(joint);
+  ASSERT_EQ(a.type, b.type);
+  if (a.type == JointType::kHinge) {
+    EXPECT_VEC3_NEAR(a.hinge_axis, b.hinge_axis, 1e-12);
+    EXPECT_NEAR(a.min_rad, b.min_rad, 1e-12);
+    EXPECT_NEAR(a.max_rad, b.max_rad, 1e-12);
+  } else if (a.type == JointType::kBall) {
+    EXPECT_VEC3_NEAR(a.twist_axis, b.twist_axis, 1e-12);
+    EXPECT_VEC3_NEAR(a.swing_axis_a, b.swing_axis_a, 1e-12);
+    EXPECT_NEAR(a.swing_a_neg_rad, b.swing_a_neg_rad, 1e-12);
+    EXPECT_NEAR(a.swing_a_pos_rad, b.swing_a_pos_rad, 1e-12);
+    EXPECT_NEAR(a.swing_b_neg_rad, b.swing_b_neg_rad, 1e-12);
+    EXPECT_NEAR(a.swing_b_pos_rad, b.swing_b_pos_rad, 1e-12);
+    EXPECT_NEAR(a.twist_min_rad, b.twist_min_rad, 1e-12);
+    EXPECT_NEAR(a.twist_max_rad, b.twist_max_rad, 1e-12);
+  }
+}
+
+// The skeleton `read` gives equals `original`: joints, places, limits,
+// chains.
+void ExpectSameSkeleton(const Skeleton& original, const ColladaSkeleton& read) {
+  auto back = BuildSkeleton(read.skeleton);
+  ASSERT_TRUE(back.has_value()) << back.error().ToString();
+  ASSERT_EQ(back->num_joints(), original.num_joints());
+  const auto fk_a = RestPositions(original);
+  const auto fk_b = RestPositions(*back);
+  for (int j = 0; j < original.num_joints(); ++j) {
+    const auto u = static_cast<size_t>(j);
+    ASSERT_EQ(back->name(j), original.name(j));
+    EXPECT_EQ(back->parents()[u], original.parents()[u]);
+    EXPECT_VEC3_NEAR(fk_a.at(original.name(j)), fk_b.at(original.name(j)), 1e-12);
+    if (original.parents()[u] != Skeleton::kNoParent) {
+      ExpectSameLimit(original.limits()[u], back->limits()[u], original.name(j));
+    }
+  }
+  ASSERT_EQ(back->chains().size(), original.chains().size());
+  for (size_t c = 0; c < original.chains().size(); ++c) {
+    const Chain& a = original.chains()[c];
+    const Chain& b = back->chains()[c];
+    EXPECT_EQ(a.name, b.name);
+    EXPECT_EQ(a.joints, b.joints) << a.name;
+    EXPECT_VEC3_NEAR(a.effector_offset_m, b.effector_offset_m, 1e-12);
+  }
+}
+
+KeyPoseTrack TwoKeys(const Skeleton& s) {
+  KeyPoseTrack track;
+  for (int k = 0; k < 2; ++k) {
+    KeyPose key;
+    key.time_s = k;
+    key.frame = 25 * k;
+    key.pose = Pose::Rest(s);
+    key.pose.local_rotations[static_cast<size_t>(*s.FindJoint("l_elbow"))] =
+        Quat(Eigen::AngleAxisd(0.5 * k, Vec3::UnitX()));
+    EXPECT_TRUE(track.Insert(s, key).has_value());
+  }
+  return track;
+}
+
+std::string Export15(const Skeleton& s) {
+  ColladaExportOptions options;
+  options.version = ColladaVersion::k150;
+  auto text = WriteColladaAnimation(s, TwoKeys(s), options);
+  EXPECT_TRUE(text.has_value()) << text.error().ToString();
+  return text ? *text : "";
+}
+
+TEST(ColladaKinematicsExportTest, ChainsAndLimitsComeBack) {
+  const Skeleton humanoid = DefaultHumanoid();
+  // The humanoid has hinge, ball and free joints; all come back exactly.
+  bool hinge = false, ball = false;
+  for (const JointLimit& l : humanoid.limits()) {
+    hinge |= l.type == JointType::kHinge;
+    ball |= l.type == JointType::kBall;
+  }
+  ASSERT_TRUE(hinge && ball);
+  const std::string text = Export15(humanoid);
+  EXPECT_NE(text.find("version=\"1.5.0\""), std::string::npos);
+  // Read as usual, the visual scene's joints take the model's limits and
+  // chains.
+  const auto visual = ReadColladaSkeleton(text, "h15.dae");
+  ASSERT_TRUE(visual.has_value()) << visual.error().ToString();
+  EXPECT_EQ(visual->source, ColladaSkeletonSource::kVisualScene);
+  EXPECT_TRUE(HasNote(*visual, "mirrors the visual scene"));
+  ExpectSameSkeleton(humanoid, *visual);
+  // Read from the kinematics model alone, the same skeleton.
+  ColladaReadOptions kin;
+  kin.source = ColladaSkeletonSource::kKinematicsModels;
+  const auto model = ReadColladaSkeleton(text, "h15.dae", kin);
+  ASSERT_TRUE(model.has_value()) << model.error().ToString();
+  ExpectSameSkeleton(humanoid, *model);
+  // The 1.4.1 export has neither.
+  const auto plain = ReadColladaSkeleton(*WriteColladaAnimation(humanoid, TwoKeys(humanoid), {}),
+                                         "h14.dae");
+  ASSERT_TRUE(plain.has_value());
+  EXPECT_TRUE(plain->skeleton.chains.empty());
+}
+
+TEST(ColladaKinematicsExportTest, AModelThatDoesNotMirrorTheSceneIsLeftAside) {
+  const Skeleton humanoid = DefaultHumanoid();
+  std::string text = Export15(humanoid);
+  // Move the elbow's attachment: the model no longer mirrors the scene.
+  const size_t j = text.find("<attachment_full joint=\"posebridge-kinematics/l_elbow\">");
+  ASSERT_NE(j, std::string::npos);
+  const size_t open = text.find("<translate>", j) + 11;
+  text.replace(open, text.find("</translate>", open) - open, "0.5 0 0");
+  const auto r = ReadColladaSkeleton(text, "h15.dae");
+  ASSERT_TRUE(r.has_value()) << r.error().ToString();
+  EXPECT_TRUE(HasNote(*r, "do not mirror")) << ::testing::PrintToString(r->notes);
+  EXPECT_TRUE(r->skeleton.chains.empty());
+}
+
+TEST(ColladaKinematicsExportTest, AChainFromARootCannotBeWritten) {
+  RawSkeleton raw;
+  RawJoint root;
+  root.name = "root";
+  RawJoint arm;
+  arm.name = "arm";
+  arm.rest_local.translation_m = Vec3(1, 0, 0);
+  root.children.push_back(arm);
+  raw.roots.push_back(root);
+  raw.chains.push_back({"all", "root", "arm", Vec3::Zero()});
+  auto s = BuildSkeleton(raw);
+  ASSERT_TRUE(s.has_value());
+  ColladaExportOptions options;
+  options.version = ColladaVersion::k150;
+  KeyPoseTrack track;
+  KeyPose key;
+  key.pose = Pose::Rest(*s);
+  ASSERT_TRUE(track.Insert(*s, key).has_value());
+  const auto r = WriteColladaAnimation(*s, track, options);
+  ASSERT_FALSE(r.has_value());
+  EXPECT_EQ(r.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_NE(r.error().message.find("chain 'all' starts at the root joint 'root'"),
+            std::string::npos)
+      << r.error().ToString();
+}
+
+TEST(ColladaKinematicsExportTest, ExportValidatesAgainstTheSchema) {
+  PB_REQUIRE_COLLADA_SCHEMA();
+  const std::string dir = testing::TempDir("collada15-schema");
+  const std::string path = dir + "/humanoid15.dae";
+  ASSERT_TRUE(WriteFileAtomic(path, Export15(DefaultHumanoid())).has_value());
+  EXPECT_EQ(testing::ColladaSchemaErrors(path, dir + "/humanoid15.log", "1.5"), "");
+  // Guards the guard: the 1.5 document is no 1.4.1 document.
+  EXPECT_NE(testing::ColladaSchemaErrors(path, dir + "/as141.log", "1.4.1"), "");
 }
 
 }  // namespace
