@@ -6,7 +6,9 @@
 // its line (or byte offset) lies within the input. Whatever reads must be a
 // skeleton BuildSkeleton() accepts, in the reader's joint order: parents
 // before children, unique non-empty names, skin joints in range. Inputs
-// that read are read once more with the bind pose as rest pose.
+// that read are read once more with the bind pose as rest pose, and once
+// more from their COLLADA 1.5 kinematics models (kinematic axes naming
+// joints in range, chains BuildSkeleton() accepts).
 //
 // Every input also goes through ReadColladaAnimations: whatever reads must
 // have consistent channels (node and element in range, one value block and
@@ -75,6 +77,11 @@ void CheckSkeleton(const pb::ColladaSkeleton& s) {
       if (j < -1 || j >= static_cast<int>(n)) std::abort();
     }
   }
+  for (const pb::ColladaKinematicAxis& axis : s.kinematic_axes) {
+    if (axis.joint < 0 || static_cast<size_t>(axis.joint) >= n) std::abort();
+    if (!(std::abs(axis.axis.norm() - 1.0) < 1e-9)) std::abort();
+  }
+  // Chains (from kinematics models) must name joints on one branch.
   auto built = pb::BuildSkeleton(s.skeleton);
   if (!built || static_cast<size_t>(built->num_joints()) != n) std::abort();
   for (size_t j = 0; j < n; ++j) {
@@ -179,5 +186,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     return 0;
   }
   CheckSkeleton(*bound);
+  // Without a model the read fails at once, after a parse that costs.
+  if (bytes.find("kinematics_model") == std::string_view::npos) return 0;
+  pb::ColladaReadOptions kinematics = options;
+  kinematics.source = pb::ColladaSkeletonSource::kKinematicsModels;
+  auto model = pb::ReadColladaSkeleton(bytes, "fuzz.dae", kinematics);
+  if (!model) {
+    CheckError(model.error(), bytes);
+    return 0;
+  }
+  CheckSkeleton(*model);
   return 0;
 }

@@ -78,7 +78,7 @@ class KinematicsReader {
                                    const std::string& joint_name, ColladaKinematicAxis* record);
   Result<int> AddJoint(KJoint joint);
   Result<JointLimit> ReadPosebridgeLimit(pugi::xml_node limit) const;
-  const KLink* FindLink(const std::string& ref) const;
+  const KLink* FindLink(const std::string& ref);
   void AddChain(const std::string& name, pugi::xml_node origin, pugi::xml_node tip);
   Result<void> ReadChains();
   Result<void> Finish();
@@ -97,6 +97,8 @@ class KinematicsReader {
 
   std::vector<KJoint> joints_;
   std::vector<KLink> links_;
+  // Link indices by sid, built on first use (after every model is read).
+  std::unordered_map<std::string, std::vector<size_t>> links_by_sid_;
   // Chains with their root and tip as joint indices (names come last).
   struct KChain {
     RawChain chain;
@@ -505,17 +507,21 @@ Result<void> KinematicsReader::Attach(pugi::xml_node attachment, size_t link) {
 }
 
 // "model/link" (a SIDREF to a link) or a bare link sid.
-const KLink* KinematicsReader::FindLink(const std::string& ref) const {
+const KLink* KinematicsReader::FindLink(const std::string& ref) {
+  if (links_by_sid_.empty()) {
+    for (size_t l = 0; l < links_.size(); ++l) {
+      if (!links_[l].sid.empty()) links_by_sid_[links_[l].sid].push_back(l);
+    }
+  }
   const size_t slash = ref.rfind('/');
   const std::string sid = slash == std::string::npos ? ref : ref.substr(slash + 1);
   const std::string model = slash == std::string::npos ? "" : ref.substr(0, slash);
-  const KLink* any = nullptr;
-  for (const KLink& l : links_) {
-    if (l.sid.empty() || l.sid != sid) continue;
-    if (l.model_id == model) return &l;
-    if (!any) any = &l;
+  const auto found = links_by_sid_.find(sid);
+  if (found == links_by_sid_.end()) return nullptr;
+  for (size_t l : found->second) {
+    if (links_[l].model_id == model) return &links_[l];
   }
-  return any;
+  return &links_[found->second.front()];
 }
 
 void KinematicsReader::AddChain(const std::string& name, pugi::xml_node origin, pugi::xml_node tip) {
