@@ -1,6 +1,7 @@
 #include "cli/cli.h"
 
 #include <chrono>
+#include <cstdio>
 #include <map>
 #include <ostream>
 #include <set>
@@ -65,6 +66,45 @@ while it sends.
 
 }  // namespace
 
+// A joint limit for --json: type, then its axes and ranges in degrees.
+Json LimitJson(const JointLimit& l) {
+  constexpr double kDeg = 180.0 / 3.14159265358979323846;
+  auto vec = [](const Vec3& v) { return Json::array({v.x(), v.y(), v.z()}); };
+  switch (l.type) {
+    case JointType::kFree: return {{"type", "free"}};
+    case JointType::kHinge:
+      return {{"type", "hinge"}, {"axis", vec(l.hinge_axis)}, {"min_deg", l.min_rad * kDeg},
+              {"max_deg", l.max_rad * kDeg}};
+    case JointType::kBall:
+      return {{"type", "ball"},
+              {"twist_axis", vec(l.twist_axis)},
+              {"swing_axis_a", vec(l.swing_axis_a)},
+              {"swing_a_deg", {-l.swing_a_neg_rad * kDeg, l.swing_a_pos_rad * kDeg}},
+              {"swing_b_deg", {-l.swing_b_neg_rad * kDeg, l.swing_b_pos_rad * kDeg}},
+              {"twist_deg", {l.twist_min_rad * kDeg, l.twist_max_rad * kDeg}}};
+  }
+  return {{"type", "free"}};
+}
+
+// The same for the text listing, e.g. "hinge (0 0 1) -160..160 deg".
+std::string LimitText(const JointLimit& l) {
+  constexpr double kDeg = 180.0 / 3.14159265358979323846;
+  char text[160];
+  switch (l.type) {
+    case JointType::kFree: return "free";
+    case JointType::kHinge:
+      std::snprintf(text, sizeof text, "hinge (%.3g %.3g %.3g) %.4g..%.4g deg", l.hinge_axis.x(),
+                    l.hinge_axis.y(), l.hinge_axis.z(), l.min_rad * kDeg, l.max_rad * kDeg);
+      return text;
+    case JointType::kBall:
+      std::snprintf(text, sizeof text, "ball, swing %.4g..%.4g / %.4g..%.4g, twist %.4g..%.4g deg",
+                    -l.swing_a_neg_rad * kDeg, l.swing_a_pos_rad * kDeg, -l.swing_b_neg_rad * kDeg,
+                    l.swing_b_pos_rad * kDeg, l.twist_min_rad * kDeg, l.twist_max_rad * kDeg);
+      return text;
+  }
+  return "free";
+}
+
 int CmdSkeleton(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   OptionSpec spec{{}, {"--json", "--help"}, 1};
   auto args = Args::Parse("skeleton", argv, spec);
@@ -81,11 +121,13 @@ int CmdSkeleton(const std::vector<std::string>& argv, std::ostream& out, std::os
     return kExitUsage;
   }
   const std::string name = args->positional()[0];
-  auto skel = LoadSkeleton(name);
+  std::vector<std::string> notes;
+  auto skel = LoadSkeleton(name, &notes);
   if (!skel) {
     err << "posebridge skeleton: " << skel.error().ToString() << '\n';
     return kExitFailure;
   }
+  for (const std::string& n : notes) err << "posebridge skeleton: note: " << n << '\n';
   const pb::Skeleton& s = *skel;
   std::vector<Transform> models(static_cast<size_t>(s.num_joints()));
   (void)LocalToModel(s, Pose::Rest(s), models);
@@ -105,6 +147,7 @@ int CmdSkeleton(const std::vector<std::string>& argv, std::ostream& out, std::os
           {"rotation", {r.rotation.w(), r.rotation.x(), r.rotation.y(), r.rotation.z()}}};
       const Vec3& p = models[u].translation_m;
       jj["rest_model_position"] = {p.x(), p.y(), p.z()};
+      jj["limit"] = LimitJson(s.limits()[u]);
       joints.push_back(std::move(jj));
     }
     j["joints"] = std::move(joints);
@@ -122,10 +165,10 @@ int CmdSkeleton(const std::vector<std::string>& argv, std::ostream& out, std::os
   char line[160];
   for (int i = 0; i < s.num_joints(); ++i) {
     const Vec3& p = models[static_cast<size_t>(i)].translation_m;
-    std::snprintf(line, sizeof line, "  %-12s parent %-12s rest position %7.3f %7.3f %7.3f\n",
+    std::snprintf(line, sizeof line, "  %-12s parent %-12s rest position %7.3f %7.3f %7.3f  ",
                   s.name(i).c_str(), s.parent(i) < 0 ? "-" : s.name(s.parent(i)).c_str(),
                   p.x(), p.y(), p.z());
-    out << line;
+    out << line << LimitText(s.limits()[static_cast<size_t>(i)]) << '\n';
   }
   for (const Chain& c : s.chains()) {
     out << "  chain " << c.name << ":";

@@ -134,7 +134,7 @@ Result<ColladaSkeleton> LoadZae(const std::string& path) {
 
 }  // namespace
 
-Result<Skeleton> LoadSkeleton(const std::string& name) {
+Result<Skeleton> LoadSkeleton(const std::string& name, std::vector<std::string>* notes) {
   if (name == kDefaultSkeletonName) return DefaultHumanoid();
   Result<ColladaSkeleton> collada = EndsWithNoCase(name, ".zae")
                                         ? LoadZae(name)
@@ -145,6 +145,9 @@ Result<Skeleton> LoadSkeleton(const std::string& name) {
     collada = LoadZae(name);  // a .zae by another name
   }
   if (!collada) return Fail(collada.error());
+  if (notes != nullptr) {
+    notes->insert(notes->end(), collada->notes.begin(), collada->notes.end());
+  }
   auto skeleton = BuildSkeleton(collada->skeleton);
   if (!skeleton) return Fail(skeleton.error().InFile(name));
   return skeleton;

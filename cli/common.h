@@ -27,8 +27,9 @@ inline constexpr int kExitUsage = 2;
 // "default" -> the default humanoid; any other name is a COLLADA file:
 // FILE.dae (core/formats/collada_reader.h, every root joint, the visual
 // scene's rest pose) or a FILE.zae archive (unzipped here with libzip: the
-// document that manifest.xml names).
-Result<Skeleton> LoadSkeleton(const std::string& name);
+// document that manifest.xml names). The reader's notes (renamed joints,
+// cut limits, ...) are appended to `notes` when it is given.
+Result<Skeleton> LoadSkeleton(const std::string& name, std::vector<std::string>* notes = nullptr);
 
 // One pose as a JSON Lines object, the contract of `replay` and `sample`:
 // {"t":s,"frame":n,"joints":{name:[w,x,y,z]},"positions":{name:[x,y,z]}}

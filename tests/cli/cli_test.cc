@@ -332,6 +332,34 @@ TEST(CliSkeleton, PrintsTheDefaultHumanoidAsJson) {
   EXPECT_EQ(j["chains"][0]["joints"].size(), 3u);
 }
 
+TEST(CliSkeleton, ShowsLimitsAndChainsOfAKinematicsModel) {
+  // The default humanoid's elbow is a hinge; its root is free.
+  RunResult r = RunCli({"skeleton", "default", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["joints"][0]["limit"]["type"], "free");
+  EXPECT_EQ(j["joints"][6]["limit"]["type"], "hinge");
+  // OpenRAVE's PUMA arm, read from its COLLADA 1.5 kinematics model.
+  PB_REQUIRE_SHARED_DATA("collada/openrave/pumaarm.zae");
+  r = RunCli({"skeleton", testing::SharedDataPath("collada/openrave/pumaarm.zae"), "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["joints"].size(), 7u);
+  EXPECT_EQ(j["joints"][1]["name"], "J0");
+  EXPECT_EQ(j["joints"][1]["limit"]["type"], "hinge");
+  EXPECT_NEAR(j["joints"][1]["limit"]["min_deg"].get<double>(), -160.0, 1e-9);
+  EXPECT_EQ(j["chains"][0]["name"], "arm_nogripper");
+  r = RunCli({"skeleton", testing::SharedDataPath("collada/openrave/pumaarm.zae")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("J0           parent Base"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("hinge (0 0 1) -160..160 deg"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("chain arm_nogripper: J0 J1 J2 J3 J4 J5"), std::string::npos) << r.out;
+  // The reader's notes go to stderr, e.g. J1's range cut at -180 degrees.
+  EXPECT_NE(r.err.find("note: joint \"J1\": its range -223..43 degrees is kept as -180..43"),
+            std::string::npos)
+      << r.err;
+}
+
 TEST(CliDevices, ListsTheSimulators) {
   const RunResult r = RunCli({"devices", "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
