@@ -3,7 +3,7 @@
 add_library(pb_core
   result.cc
   io/file.cc
-  math/quat.cc
+  math/quat.cc math/euler.cc
   skeleton/skeleton.cc
   skeleton/default_humanoid.cc
   skeleton/skeleton_scaling.cc

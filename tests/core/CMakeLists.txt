@@ -1,4 +1,5 @@
 pb_add_test(quat_test SOURCES math/quat_test.cc LIBS pb_core)
+pb_add_test(euler_test SOURCES math/euler_test.cc LIBS pb_core)
 pb_add_test(skeleton_test SOURCES skeleton/skeleton_test.cc LIBS pb_core)
 pb_add_test(skeleton_scaling_test SOURCES skeleton/skeleton_scaling_test.cc LIBS pb_core)
 pb_add_test(forward_kinematics_test SOURCES kinematics/forward_kinematics_test.cc LIBS pb_core)
