@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <initializer_list>
+#include <numbers>
 #include <string_view>
 #include <unordered_set>
 #include <utility>
@@ -14,6 +16,7 @@
 #include <pugixml.hpp>
 
 #include "core/io/file.h"
+#include "core/math/euler.h"
 
 namespace pb {
 namespace {
@@ -25,6 +28,8 @@ constexpr const char* kColladaNamespace =
 // through floating-point noise (0.28 * 25 = 7.000000000000001) still starts at
 // that frame rather than the next one.
 constexpr double kFrameEpsilon = 1e-9;
+
+constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 
 void AppendNumber(std::string& out, double value) {
   // Shortest text that reads back as the same double: exact round trip, and
@@ -112,12 +117,17 @@ void SetText(pugi::xml_node node, const std::string& text) {
   node.append_child(pugi::node_pcdata).set_value(text.c_str());
 }
 
+struct Param {
+  const char* name;
+  const char* type;
+};
+
 // <source id> with one array and an accessor of `count` elements of `stride`
-// values, described by one named <param> (Blender skips unnamed params).
+// values, described by named <param>s (Blender skips unnamed params).
 void AppendSource(pugi::xml_node animation, IdAllocator& ids,
                   const std::string& id, const char* array_element,
                   const std::string& values, size_t count, int stride,
-                  const char* param_name, const char* param_type) {
+                  std::initializer_list<Param> params) {
   pugi::xml_node source = Child(animation, "source");
   source.append_attribute("id") = id.c_str();
   const std::string array_id = ids.Take(id + "-array");
@@ -131,10 +141,75 @@ void AppendSource(pugi::xml_node animation, IdAllocator& ids,
   accessor.append_attribute("source") = ("#" + array_id).c_str();
   accessor.append_attribute("count") = std::to_string(count).c_str();
   accessor.append_attribute("stride") = std::to_string(stride).c_str();
-  pugi::xml_node param = Child(accessor, "param");
-  param.append_attribute("name") = param_name;
-  param.append_attribute("type") = param_type;
+  for (const Param& p : params) {
+    pugi::xml_node param = Child(accessor, "param");
+    param.append_attribute("name") = p.name;
+    param.append_attribute("type") = p.type;
+  }
 }
+
+// One <animation id="<jid>-<what>"> in `library` with TIME, output and
+// INTERPOLATION sources, a sampler and a channel to `target`.
+void AppendAnimation(pugi::xml_node library, IdAllocator& ids,
+                     const std::string& jid, const std::string& what,
+                     const std::string& times, const std::string& values,
+                     const std::string& interpolations, size_t num_samples,
+                     int stride, std::initializer_list<Param> params,
+                     const std::string& target) {
+  pugi::xml_node animation = Child(library, "animation");
+  const std::string base = jid + "-" + what;
+  animation.append_attribute("id") = ids.Take(base).c_str();
+  const std::string input_id = ids.Take(base + "-time");
+  const std::string output_id = ids.Take(base + "-output");
+  const std::string interp_id = ids.Take(base + "-interpolation");
+  const std::string sampler_id = ids.Take(base + "-sampler");
+  AppendSource(animation, ids, input_id, "float_array", times, num_samples, 1,
+               {{"TIME", "float"}});
+  AppendSource(animation, ids, output_id, "float_array", values, num_samples,
+               stride, params);
+  AppendSource(animation, ids, interp_id, "Name_array", interpolations,
+               num_samples, 1, {{"INTERPOLATION", "Name"}});
+  pugi::xml_node sampler = Child(animation, "sampler");
+  sampler.append_attribute("id") = sampler_id.c_str();
+  const std::pair<const char*, const std::string*> inputs[] = {
+      {"INPUT", &input_id},
+      {"OUTPUT", &output_id},
+      {"INTERPOLATION", &interp_id}};
+  for (const auto& [semantic, id] : inputs) {
+    pugi::xml_node input = Child(sampler, "input");
+    input.append_attribute("semantic") = semantic;
+    input.append_attribute("source") = ("#" + *id).c_str();
+  }
+  pugi::xml_node channel = Child(animation, "channel");
+  channel.append_attribute("source") = ("#" + sampler_id).c_str();
+  channel.append_attribute("target") = target.c_str();
+}
+
+// <rotate sid>axis angle_deg</rotate>.
+void AppendRotate(pugi::xml_node node, const char* sid, const char* axis,
+                  double angle_deg) {
+  pugi::xml_node rotate = Child(node, "rotate");
+  rotate.append_attribute("sid") = sid;
+  std::string text = axis;
+  text += ' ';
+  AppendNumber(text, angle_deg);
+  SetText(rotate, text);
+}
+
+void AppendVector(std::string& out, const Vec3& v) {
+  for (int i = 0; i < 3; ++i) {
+    if (i != 0) out += ' ';
+    AppendNumber(out, v[i]);
+  }
+}
+
+// The sampled channels of one joint in the decomposed form.
+struct DecomposedJoint {
+  std::string rotate[3];  // Z, Y, X angles in degrees, one per sample
+  std::string translate;  // joint 0 only: X Y Z per sample
+  EulerZyx previous;      // the last sample's angles
+  bool translation_moves = false;
+};
 
 struct StringWriter : pugi::xml_writer {
   std::string out;
@@ -144,6 +219,26 @@ struct StringWriter : pugi::xml_writer {
 };
 
 }  // namespace
+
+std::string_view ColladaTransformFormName(ColladaTransformForm form) {
+  switch (form) {
+    case ColladaTransformForm::kMatrix:
+      return "matrix";
+    case ColladaTransformForm::kDecomposedRotations:
+      return "maya";
+  }
+  return "?";
+}
+
+Result<ColladaTransformForm> ParseColladaTransformForm(std::string_view name) {
+  for (ColladaTransformForm form : {ColladaTransformForm::kMatrix,
+                                    ColladaTransformForm::kDecomposedRotations}) {
+    if (ColladaTransformFormName(form) == name) return form;
+  }
+  return Fail(ErrorCode::kInvalidArgument,
+              "unknown COLLADA transform form '" + std::string(name) +
+                  "' (available: matrix, maya)");
+}
 
 Result<std::string> WriteColladaAnimation(const Skeleton& skeleton,
                                           const KeyPoseTrack& keys,
@@ -169,6 +264,15 @@ Result<std::string> WriteColladaAnimation(const Skeleton& skeleton,
                     " s lies before start time " + std::to_string(start_s) +
                     " s");
   }
+  const ColladaTransformForm form = options.transform_form;
+  if (form != ColladaTransformForm::kMatrix &&
+      form != ColladaTransformForm::kDecomposedRotations) {
+    return Fail(ErrorCode::kInvalidArgument,
+                "COLLADA export: unknown transform form " +
+                    std::to_string(static_cast<int>(form)) +
+                    " (valid: matrix, maya)");
+  }
+  const bool decomposed = form == ColladaTransformForm::kDecomposedRotations;
   const double first_frame = std::floor(start_s * options.fps + kFrameEpsilon);
   const double last_frame =
       std::max(first_frame, std::ceil(end_s * options.fps - kFrameEpsilon));
@@ -194,8 +298,10 @@ Result<std::string> WriteColladaAnimation(const Skeleton& skeleton,
   const auto first = static_cast<int64_t>(first_frame);
   const auto num_samples = static_cast<size_t>(num_samples_d);
 
-  // Sample every frame once; one text buffer of matrices per joint.
-  std::vector<std::string> matrices(num_joints);
+  // Sample every frame once; one text buffer of matrices per joint, or its
+  // angles (and the root's translations) in the decomposed form.
+  std::vector<std::string> matrices(decomposed ? 0 : num_joints);
+  std::vector<DecomposedJoint> euler(decomposed ? num_joints : 0);
   std::string times;
   const auto parents = skeleton.parents();
   const auto rest = skeleton.rest_locals();
@@ -215,6 +321,25 @@ Result<std::string> WriteColladaAnimation(const Skeleton& skeleton,
       const Transform local{
           j == 0 ? pose->root_translation_m : rest[j].translation_m,
           pose->local_rotations[j]};
+      if (decomposed) {
+        // local = T * rest rotation * delta, delta = Rz * Ry * Rx.
+        DecomposedJoint& d = euler[j];
+        const Quat delta = rest[j].rotation.conjugate() * local.rotation;
+        d.previous = EulerZyxNear(delta.normalized(), d.previous);
+        const double angles[3] = {d.previous.z_rad, d.previous.y_rad,
+                                  d.previous.x_rad};
+        for (int a = 0; a < 3; ++a) {
+          if (i != 0) d.rotate[a] += ' ';
+          AppendNumber(d.rotate[a], angles[a] * kDegPerRad);
+        }
+        if (j == 0) {
+          if (i != 0) d.translate += ' ';
+          AppendVector(d.translate, local.translation_m);
+          d.translation_moves = d.translation_moves ||
+                                local.translation_m != rest[j].translation_m;
+        }
+        continue;
+      }
       std::string& m = matrices[j];
       if (i != 0) m += '\n';
       AppendMatrix(m, local);
@@ -258,7 +383,25 @@ Result<std::string> WriteColladaAnimation(const Skeleton& skeleton,
     if (i != 0) interpolations += ' ';
     interpolations += "LINEAR";
   }
-  for (size_t j = 0; j < num_joints; ++j) {
+  for (size_t j = 0; j < num_joints && decomposed; ++j) {
+    const std::string& jid = joint_ids[j];
+    DecomposedJoint& d = euler[j];
+    if (d.translation_moves) {
+      AppendAnimation(animations, ids, jid, "translate", times, d.translate,
+                      interpolations, num_samples, 3,
+                      {{"X", "float"}, {"Y", "float"}, {"Z", "float"}},
+                      jid + "/translate");
+    }
+    const char* const sids[3] = {"rotateZ", "rotateY", "rotateX"};
+    for (int a = 0; a < 3; ++a) {
+      AppendAnimation(animations, ids, jid, sids[a], times, d.rotate[a],
+                      interpolations, num_samples, 1, {{"ANGLE", "float"}},
+                      jid + "/" + sids[a] + ".ANGLE");
+      d.rotate[a].clear();
+      d.rotate[a].shrink_to_fit();
+    }
+  }
+  for (size_t j = 0; j < num_joints && !decomposed; ++j) {
     const std::string& jid = joint_ids[j];
     pugi::xml_node animation = Child(animations, "animation");
     animation.append_attribute("id") = ids.Take(jid + "-anim").c_str();
@@ -267,11 +410,11 @@ Result<std::string> WriteColladaAnimation(const Skeleton& skeleton,
     const std::string interp_id = ids.Take(jid + "-interpolation");
     const std::string sampler_id = ids.Take(jid + "-sampler");
     AppendSource(animation, ids, input_id, "float_array", times, num_samples, 1,
-                 "TIME", "float");
+                 {{"TIME", "float"}});
     AppendSource(animation, ids, output_id, "float_array", matrices[j],
-                 num_samples, 16, "TRANSFORM", "float4x4");
+                 num_samples, 16, {{"TRANSFORM", "float4x4"}});
     AppendSource(animation, ids, interp_id, "Name_array", interpolations,
-                 num_samples, 1, "INTERPOLATION", "Name");
+                 num_samples, 1, {{"INTERPOLATION", "Name"}});
     pugi::xml_node sampler = Child(animation, "sampler");
     sampler.append_attribute("id") = sampler_id.c_str();
     const std::pair<const char*, const std::string*> inputs[] = {
@@ -316,12 +459,29 @@ Result<std::string> WriteColladaAnimation(const Skeleton& skeleton,
     node.append_attribute("name") = joint_ids[j].c_str();
     node.append_attribute("sid") = joint_ids[j].c_str();
     node.append_attribute("type") = "JOINT";
+    nodes[j] = node;
+    if (decomposed) {
+      // Maya's joint stack; rotateZ/Y/X are 0 at rest, so the visual
+      // scene is the skeleton's rest pose.
+      pugi::xml_node translate = Child(node, "translate");
+      translate.append_attribute("sid") = "translate";
+      std::string text;
+      AppendVector(text, rest[j].translation_m);
+      SetText(translate, text);
+      const EulerZyx orient = EulerZyxNear(rest[j].rotation.normalized(), {});
+      AppendRotate(node, "jointOrientZ", "0 0 1", orient.z_rad * kDegPerRad);
+      AppendRotate(node, "jointOrientY", "0 1 0", orient.y_rad * kDegPerRad);
+      AppendRotate(node, "jointOrientX", "1 0 0", orient.x_rad * kDegPerRad);
+      AppendRotate(node, "rotateZ", "0 0 1", 0.0);
+      AppendRotate(node, "rotateY", "0 1 0", 0.0);
+      AppendRotate(node, "rotateX", "1 0 0", 0.0);
+      continue;
+    }
     pugi::xml_node matrix = Child(node, "matrix");
     matrix.append_attribute("sid") = "transform";
     std::string text;
     AppendMatrix(text, rest[j]);
     SetText(matrix, text);
-    nodes[j] = node;
   }
 
   pugi::xml_node instance =

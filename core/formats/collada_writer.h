@@ -1,17 +1,47 @@
 // core/formats/collada_writer.h: a key-pose track out to COLLADA 1.4.1.
 //
 // Writes the skeleton as a JOINT node hierarchy in <library_visual_scenes>
-// (each node's <matrix sid="transform"> is the joint's rest local transform)
-// and one <animation> per joint whose channel targets "<joint id>/transform"
-// with sampled float4x4 matrices and LINEAR interpolation. The samples come
-// from KeyPoseTrack::Sample at the integer frames k/fps that cover
-// [start_s, end_s], so the file holds exactly what posebridge plays back; no
-// second interpolator lives here.
+// and its animation in <library_animations>, in one of two forms
+// (ColladaExportOptions::transform_form):
 //
-// The document validates against the official COLLADA 1.4.1 schema and is
-// the form that Blender 3.4's importer reads back exactly (bone heads within
-// 1e-4 m of posebridge FK at every frame; see
-// tests/core/formats/blender_roundtrip_test.cc). Units are metres, Y up.
+// kMatrix (default): each node's <matrix sid="transform"> is the joint's
+// rest local transform, and one <animation> per joint has a channel that
+// targets "<joint id>/transform" with sampled float4x4 matrices.
+//
+// kDecomposedRotations: the joint stack that Maya's COLLADA exporter
+// (ColladaMaya / FCollada) writes and reads, with rotate order xyz. Each
+// node holds, in this document order,
+//   <translate sid="translate">                  the rest translation (m)
+//   <rotate sid="jointOrientZ">0 0 1 a</rotate>  the rest rotation,
+//   <rotate sid="jointOrientY">0 1 0 b</rotate>  Rz(a) Ry(b) Rx(c)
+//   <rotate sid="jointOrientX">1 0 0 c</rotate>
+//   <rotate sid="rotateZ">0 0 1 0</rotate>       the animated rotation
+//   <rotate sid="rotateY">0 1 0 0</rotate>       relative to the rest,
+//   <rotate sid="rotateX">1 0 0 0</rotate>       0 at rest
+// so local = T * JOz * JOy * JOx * Rz * Ry * Rx. Every joint gets three
+// channels "<joint id>/rotateZ.ANGLE", ".../rotateY.ANGLE",
+// ".../rotateX.ANGLE" (one float, degrees, per sample) that decompose
+// rest^-1 * local rotation; joint 0 (the root, whose translation the pose
+// moves) also gets "<joint id>/translate" (float3: X Y Z, metres) when its
+// translation differs from the rest at some sample. The angles are
+// continuous from sample to sample (core/math/euler.h): no 360-degree jumps,
+// so they pass +-180 degrees when a joint keeps turning, and through gimbal
+// lock (rotateY = +-90 degrees) they take the solution nearest the previous
+// sample. The first sample is the solution nearest 0 (the rest).
+//
+// Both forms: one <animation> per channel with its own TIME, output and
+// INTERPOLATION sources, every key LINEAR, every <param> named (Blender
+// skips unnamed ones). The samples come from KeyPoseTrack::Sample at the
+// integer frames k/fps that cover [start_s, end_s], so the file holds
+// exactly what posebridge plays back at those frames; no second
+// interpolator lives here. Between samples the importer interpolates: a
+// matrix or three angles, which differ slightly from posebridge's SLERP.
+//
+// The document validates against the official COLLADA 1.4.1 schema in both
+// forms. Measured read-backs (tests/core/formats/): our own reader gives
+// joint positions within 1e-9 m of posebridge FK at every sample, Blender
+// 3.4 and assimp 5.2.5 within 1e-4 m (they compute in float). Units are
+// metres, Y up.
 //
 // Joint names that are not XML NCNames are rewritten ('_' for each bad
 // character, a numeric suffix when that collides) in the id, sid and name
@@ -23,12 +53,24 @@
 
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "core/animation/key_pose_track.h"
 #include "core/result.h"
 #include "core/skeleton/skeleton.h"
 
 namespace pb {
+
+// How joint transforms and their animation are written (see the header).
+enum class ColladaTransformForm {
+  kMatrix,               // <matrix sid="transform">, "<id>/transform"
+  kDecomposedRotations,  // Maya: translate, jointOrientZ/Y/X, rotateZ/Y/X
+};
+
+// "matrix" or "maya" (the CLI's --collada-form names).
+std::string_view ColladaTransformFormName(ColladaTransformForm form);
+// The inverse; kInvalidArgument naming the valid names for anything else.
+Result<ColladaTransformForm> ParseColladaTransformForm(std::string_view name);
 
 struct ColladaExportOptions {
   // Sampling rate (frames per second, finite, > 0). Samples lie at the
@@ -40,6 +82,8 @@ struct ColladaExportOptions {
   // Free text for <asset><contributor><comments> (e.g. the ANVIL file and
   // track the animation came from). Left out when empty.
   std::string source_comment;
+  // kMatrix keeps the output byte for byte what it was before this option.
+  ColladaTransformForm transform_form = ColladaTransformForm::kMatrix;
 };
 
 // At most this many matrices (samples x joints) per document; beyond it the
@@ -48,8 +92,9 @@ inline constexpr double kMaxColladaMatrices = 10'000'000.0;
 
 // The COLLADA document as text. Fails with kInvalidArgument when the track
 // is empty or does not fit `skeleton`, fps is not finite or <= 0, start_s or
-// end_s is not finite, end_s < start_s, or the export would exceed
-// kMaxColladaMatrices.
+// end_s is not finite, end_s < start_s, transform_form is not one of the
+// enumerators, or the export would exceed kMaxColladaMatrices (samples x
+// joints, in either form).
 Result<std::string> WriteColladaAnimation(const Skeleton& skeleton,
                                           const KeyPoseTrack& keys,
                                           const ColladaExportOptions& options);

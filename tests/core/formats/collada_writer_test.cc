@@ -1,7 +1,8 @@
 // Tests for core/formats/collada_writer.h: document structure, sampled
-// matrices against FK of KeyPoseTrack::Sample, errors, and validation against
-// the official COLLADA 1.4.1 schema (skipped when xmllint or the schema from
-// ../shared/data/collada/schema is missing).
+// matrices against FK of KeyPoseTrack::Sample, the decomposed (Maya) form
+// read back with our own COLLADA readers against FK, errors, and validation
+// against the official COLLADA 1.4.1 schema (skipped when xmllint or the
+// schema from ../shared/data/collada/schema is missing).
 #include "core/formats/collada_writer.h"
 
 #include <gtest/gtest.h>
@@ -10,8 +11,11 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <iostream>
 #include <limits>
 #include <map>
+#include <numbers>
 #include <set>
 #include <sstream>
 #include <string>
@@ -19,10 +23,14 @@
 
 #include <pugixml.hpp>
 
+#include "core/formats/collada_animation.h"
+#include "core/formats/collada_reader.h"
 #include "core/io/file.h"
 #include "core/kinematics/forward_kinematics.h"
+#include "core/math/euler.h"
 #include "core/skeleton/default_humanoid.h"
 #include "core/skeleton/skeleton_builder.h"
+#include "tests/helpers/collada_tracks.h"
 #include "tests/helpers/gtest_math.h"
 #include "tests/helpers/test_data.h"
 
@@ -478,6 +486,335 @@ TEST(ColladaWriterTest, SaveWritesTheFileAndKeepsItOnError) {
   EXPECT_EQ(no_dir.error().code, ErrorCode::kIo);
 }
 
+// --- the decomposed (Maya) form -----------------------------------------
+
+using testing::GimbalTrack;
+using testing::kDeg;
+using testing::SpinTrack;
+using testing::TwistedHumanoid;
+
+ColladaExportOptions MayaOptions() {
+  ColladaExportOptions options;
+  options.transform_form = ColladaTransformForm::kDecomposedRotations;
+  return options;
+}
+
+struct MayaChannel {
+  std::string target;
+  std::vector<double> times;
+  std::vector<double> values;
+  int stride = 0;
+};
+
+// Every channel of a decomposed export, checked for the sampler structure.
+std::map<std::string, MayaChannel> MayaChannels(const Parsed& p, size_t samples) {
+  std::map<std::string, MayaChannel> out;
+  for (pugi::xml_node animation :
+       p.root.child("library_animations").children("animation")) {
+    const pugi::xml_node sampler = animation.child("sampler");
+    const pugi::xml_node channel = animation.child("channel");
+    EXPECT_EQ(std::string(channel.attribute("source").value()),
+              std::string("#") + sampler.attribute("id").value());
+    MayaChannel c;
+    c.target = channel.attribute("target").value();
+    const pugi::xml_node input = SamplerSource(animation, sampler, "INPUT");
+    const pugi::xml_node output = SamplerSource(animation, sampler, "OUTPUT");
+    const pugi::xml_node interp = SamplerSource(animation, sampler, "INTERPOLATION");
+    EXPECT_TRUE(input && output && interp) << c.target;
+    c.times = ParseDoubles(input.child("float_array").text().get());
+    c.values = ParseDoubles(output.child("float_array").text().get());
+    const pugi::xml_node accessor = output.child("technique_common").child("accessor");
+    c.stride = accessor.attribute("stride").as_int();
+    EXPECT_EQ(accessor.attribute("count").as_ullong(), samples) << c.target;
+    std::vector<std::string> params;
+    for (pugi::xml_node param : accessor.children("param")) {
+      EXPECT_STREQ(param.attribute("type").value(), "float") << c.target;
+      params.push_back(param.attribute("name").value());
+    }
+    if (c.target.ends_with(".ANGLE")) {
+      EXPECT_EQ(c.stride, 1) << c.target;
+      EXPECT_EQ(params, std::vector<std::string>{"ANGLE"}) << c.target;
+    } else {
+      EXPECT_EQ(c.stride, 3) << c.target;
+      EXPECT_EQ(params, (std::vector<std::string>{"X", "Y", "Z"})) << c.target;
+    }
+    EXPECT_EQ(c.times.size(), samples) << c.target;
+    EXPECT_EQ(c.values.size(), samples * static_cast<size_t>(c.stride)) << c.target;
+    std::istringstream names(interp.child("Name_array").text().get());
+    std::string name;
+    size_t count = 0;
+    while (names >> name) {
+      EXPECT_EQ(name, "LINEAR") << c.target;
+      ++count;
+    }
+    EXPECT_EQ(count, samples) << c.target;
+    EXPECT_TRUE(out.emplace(c.target, c).second) << "two channels for " << c.target;
+  }
+  return out;
+}
+
+TEST(ColladaWriterMayaTest, FormNamesParse) {
+  for (ColladaTransformForm form :
+       {ColladaTransformForm::kMatrix, ColladaTransformForm::kDecomposedRotations}) {
+    Result<ColladaTransformForm> parsed =
+        ParseColladaTransformForm(ColladaTransformFormName(form));
+    ASSERT_TRUE(parsed);
+    EXPECT_EQ(*parsed, form);
+  }
+  EXPECT_EQ(ColladaTransformFormName(ColladaTransformForm::kDecomposedRotations), "maya");
+  for (const char* bad : {"", "Maya", "euler", "matrix "}) {
+    Result<ColladaTransformForm> parsed = ParseColladaTransformForm(bad);
+    ASSERT_FALSE(parsed) << bad;
+    EXPECT_EQ(parsed.error().code, ErrorCode::kInvalidArgument);
+    EXPECT_NE(parsed.error().message.find("matrix, maya"), std::string::npos)
+        << parsed.error().message;
+  }
+  EXPECT_EQ(ColladaExportOptions{}.transform_form, ColladaTransformForm::kMatrix);
+}
+
+TEST(ColladaWriterMayaTest, AnUnknownFormIsAnError) {
+  const Skeleton s = DefaultHumanoid();
+  ColladaExportOptions options;
+  options.transform_form = static_cast<ColladaTransformForm>(7);
+  Result<std::string> r = WriteColladaAnimation(s, GestureTrack(s), options);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_NE(r.error().message.find("COLLADA export: unknown transform form 7"),
+            std::string::npos)
+      << r.error().message;
+}
+
+TEST(ColladaWriterMayaTest, NodesHoldTheMayaJointStack) {
+  const Skeleton s = TwistedHumanoid();
+  Result<std::string> text = WriteColladaAnimation(s, GestureTrack(s), MayaOptions());
+  ASSERT_TRUE(text) << text.error().ToString();
+  Parsed p;
+  Parse(*text, p);
+  const pugi::xpath_node_set joints =
+      p.root.select_nodes("library_visual_scenes/visual_scene//node");
+  ASSERT_EQ(joints.size(), static_cast<size_t>(s.num_joints()));
+  const char* const sids[] = {"translate", "jointOrientZ", "jointOrientY", "jointOrientX",
+                              "rotateZ",   "rotateY",      "rotateX"};
+  const char* const axes[] = {"", "0 0 1", "0 1 0", "1 0 0", "0 0 1", "0 1 0", "1 0 0"};
+  for (const pugi::xpath_node& x : joints) {
+    const pugi::xml_node node = x.node();
+    const std::string id = node.attribute("id").value();
+    const std::optional<int> j = s.FindJoint(id);
+    ASSERT_TRUE(j.has_value()) << id;
+    const Transform& rest = s.rest_locals()[static_cast<size_t>(*j)];
+    std::vector<pugi::xml_node> elements;
+    for (pugi::xml_node c : node.children()) {
+      if (std::string(c.name()) != "node") elements.push_back(c);
+    }
+    ASSERT_EQ(elements.size(), 7u) << id;
+    Quat orient = Quat::Identity();
+    for (size_t e = 0; e < 7; ++e) {
+      EXPECT_STREQ(elements[e].name(), e == 0 ? "translate" : "rotate") << id;
+      EXPECT_STREQ(elements[e].attribute("sid").value(), sids[e]) << id;
+      const std::vector<double> v = ParseDoubles(elements[e].text().get());
+      if (e == 0) {
+        ASSERT_EQ(v.size(), 3u);
+        EXPECT_EQ(Vec3(v[0], v[1], v[2]), rest.translation_m) << id;
+        continue;
+      }
+      ASSERT_EQ(v.size(), 4u);
+      EXPECT_EQ(std::string(elements[e].text().get()).rfind(axes[e], 0), 0u) << id;
+      if (e <= 3) {
+        orient = orient * AxisAngle(Vec3(v[0], v[1], v[2]), v[3] * kDeg);
+      } else {
+        EXPECT_EQ(v[3], 0.0) << id << " " << sids[e] << ": the rest pose is 0";
+      }
+    }
+    EXPECT_QUAT_NEAR(rest.rotation, orient, 1e-14) << id;
+  }
+}
+
+TEST(ColladaWriterMayaTest, ChannelsAreAnglesPerJointAndTheMovingRoot) {
+  const Skeleton s = DefaultHumanoid();
+  Result<std::string> text = WriteColladaAnimation(s, GestureTrack(s), MayaOptions());
+  ASSERT_TRUE(text) << text.error().ToString();
+  Parsed p;
+  Parse(*text, p);
+  std::set<std::string> ids;
+  for (const pugi::xpath_node& x : p.doc.select_nodes("//*[@id]")) {
+    EXPECT_TRUE(ids.insert(x.node().attribute("id").value()).second)
+        << "duplicate id " << x.node().attribute("id").value();
+  }
+  const std::map<std::string, MayaChannel> channels = MayaChannels(p, 56);
+  std::set<std::string> expected;
+  for (const std::string& n : s.names()) {
+    for (const char* a : {"rotateZ", "rotateY", "rotateX"}) {
+      expected.insert(n + "/" + a + ".ANGLE");
+    }
+  }
+  expected.insert(s.name(0) + "/translate");  // GestureTrack moves the root
+  std::set<std::string> targets;
+  for (const auto& [target, c] : channels) targets.insert(target);
+  EXPECT_EQ(targets, expected);
+  // The translate channel holds the root's sampled translation.
+  const KeyPoseTrack track = GestureTrack(s);
+  const MayaChannel& translate = channels.at(s.name(0) + "/translate");
+  for (size_t i = 0; i < 56; ++i) {
+    Result<Pose> pose = track.Sample(s, static_cast<double>(i) / 25.0);
+    ASSERT_TRUE(pose);
+    EXPECT_EQ(Vec3(translate.values[3 * i], translate.values[3 * i + 1],
+                   translate.values[3 * i + 2]),
+              pose->root_translation_m)
+        << "sample " << i;
+  }
+
+  // A track that leaves the root where it rests has no translate channel.
+  text = WriteColladaAnimation(s, TwoKeys(s), MayaOptions());
+  ASSERT_TRUE(text);
+  Parsed q;
+  Parse(*text, q);
+  const std::map<std::string, MayaChannel> still = MayaChannels(q, 11);
+  EXPECT_EQ(still.size(), 3 * static_cast<size_t>(s.num_joints()));
+  for (const auto& [target, c] : still) {
+    EXPECT_TRUE(target.ends_with(".ANGLE")) << target;
+  }
+}
+
+// Writes the decomposed form, reads it back with ReadColladaSkeleton and
+// ReadColladaAnimations, samples it at the export's frames and compares
+// every joint's model position with posebridge FK of KeyPoseTrack::Sample
+// (1e-9 m). Fills `channels` (when given) and returns the largest error, m.
+double ExpectReadBackMatchesFk(const Skeleton& s, const KeyPoseTrack& track,
+                               size_t expected_samples,
+                               std::map<std::string, MayaChannel>* channels) {
+  constexpr double kFail = std::numeric_limits<double>::infinity();
+  ColladaExportOptions options = MayaOptions();
+  Result<std::string> text = WriteColladaAnimation(s, track, options);
+  EXPECT_TRUE(text) << text.error().ToString();
+  if (!text) return kFail;
+  Parsed p;
+  Parse(*text, p);
+  if (channels != nullptr) *channels = MayaChannels(p, expected_samples);
+
+  Result<ColladaSkeleton> collada = ReadColladaSkeleton(*text, "maya.dae");
+  EXPECT_TRUE(collada) << collada.error().ToString();
+  Result<ColladaAnimations> animations = ReadColladaAnimations(*text, "maya.dae");
+  EXPECT_TRUE(animations) << animations.error().ToString();
+  if (!collada || !animations) return kFail;
+  Result<Skeleton> read = BuildSkeleton(collada->skeleton);
+  EXPECT_TRUE(read) << read.error().ToString();
+  if (!read) return kFail;
+  EXPECT_EQ(read->num_joints(), s.num_joints());
+  std::vector<size_t> ours(static_cast<size_t>(read->num_joints()));
+  for (int j = 0; j < read->num_joints(); ++j) {
+    const std::optional<int> o = s.FindJoint(read->name(j));
+    EXPECT_TRUE(o.has_value()) << read->name(j);
+    ours[static_cast<size_t>(j)] = static_cast<size_t>(o.value_or(0));
+  }
+  ColladaSampleOptions sample_options;
+  sample_options.fps = options.fps;
+  Result<ColladaSampledPoses> sampled =
+      SampleColladaAnimation(*collada, *read, *animations, sample_options);
+  EXPECT_TRUE(sampled) << sampled.error().ToString();
+  if (!sampled) return kFail;
+  EXPECT_EQ(sampled->times_s.size(), expected_samples);
+
+  const auto n = static_cast<size_t>(s.num_joints());
+  std::vector<Transform> fk(n), back(n);
+  double max_error_m = 0.0;
+  const double first_frame = std::floor(track.keys().front().time_s * options.fps + 1e-9);
+  for (size_t i = 0; i < sampled->times_s.size(); ++i) {
+    const double t = sampled->times_s[i];
+    EXPECT_NEAR(t, (first_frame + static_cast<double>(i)) / options.fps, 1e-12);
+    Result<Pose> pose = track.Sample(s, t, options.interpolation);
+    EXPECT_TRUE(pose);
+    if (!pose || !LocalToModel(s, *pose, fk) ||
+        !LocalToModel(*read, sampled->poses[i], back)) {
+      ADD_FAILURE() << "no FK at t=" << t;
+      return kFail;
+    }
+    for (size_t j = 0; j < back.size(); ++j) {
+      const Vec3& expected = fk[ours[j]].translation_m;
+      const double error_m = (back[j].translation_m - expected).norm();
+      max_error_m = std::max(max_error_m, error_m);
+      EXPECT_LE(error_m, 1e-9) << read->name(static_cast<int>(j)) << " at t=" << t;
+    }
+  }
+  return max_error_m;
+}
+
+// The largest change of an angle channel from one sample to the next, deg.
+double MaxAngleStepDeg(const std::map<std::string, MayaChannel>& channels,
+                       const std::string& target) {
+  const MayaChannel& c = channels.at(target);
+  double step = 0.0;
+  for (size_t i = 1; i < c.values.size(); ++i) {
+    step = std::max(step, std::abs(c.values[i] - c.values[i - 1]));
+  }
+  return step;
+}
+
+TEST(ColladaWriterMayaTest, ReadBackJointPositionsAreFkOfTheTrack) {
+  const Skeleton s = DefaultHumanoid();
+  std::map<std::string, MayaChannel> channels;
+  const double e = ExpectReadBackMatchesFk(s, GestureTrack(s), 56, &channels);
+  std::cout << "humanoid gesture: max joint error " << e << " m\n";
+  // Not vacuous: the elbows bend.
+  EXPECT_GT(MaxAngleStepDeg(channels, "l_elbow/rotateX.ANGLE"), 1.0);
+
+  const Skeleton twisted = TwistedHumanoid();
+  const double e2 = ExpectReadBackMatchesFk(twisted, GestureTrack(twisted), 56, nullptr);
+  std::cout << "twisted rest rotations: max joint error " << e2 << " m\n";
+}
+
+TEST(ColladaWriterMayaTest, AnglesTurnPast180DegreesWithoutJumps) {
+  for (const Skeleton& s : {DefaultHumanoid(), TwistedHumanoid()}) {
+    std::map<std::string, MayaChannel> channels;
+    const double e = ExpectReadBackMatchesFk(s, SpinTrack(s), 101, &channels);
+    std::cout << "spin: max joint error " << e << " m\n";
+    // 100 deg/s at 25 fps is 4 deg per frame about the tilted axis; no
+    // angle may jump by 360 (or by 180, a family flip).
+    for (const char* a : {"rotateZ", "rotateY", "rotateX"}) {
+      const std::string target = std::string("l_shoulder/") + a + ".ANGLE";
+      EXPECT_LT(MaxAngleStepDeg(channels, target), 10.0) << target;
+      for (double v : channels.at(target).values) ASSERT_TRUE(std::isfinite(v));
+    }
+    // The waist turns about Y alone: rotateY goes 0 -> -300 deg steadily.
+    const MayaChannel& waist = channels.at("waist/rotateY.ANGLE");
+    EXPECT_NEAR(waist.values.back(), -300.0, 1e-9);
+    EXPECT_LT(MaxAngleStepDeg(channels, "waist/rotateY.ANGLE"), 3.01);
+    // The shoulder's Z angle ends beyond 360 deg: it turned more than
+    // once about an axis near Z.
+    const MayaChannel& z = channels.at("l_shoulder/rotateZ.ANGLE");
+    EXPECT_GT(*std::max_element(z.values.begin(), z.values.end()), 360.0);
+  }
+}
+
+TEST(ColladaWriterMayaTest, GimbalLockGivesFiniteContinuousAngles) {
+  for (const Skeleton& s : {DefaultHumanoid(), TwistedHumanoid()}) {
+    std::map<std::string, MayaChannel> channels;
+    const double e = ExpectReadBackMatchesFk(s, GimbalTrack(s), 51, &channels);
+    std::cout << "gimbal: max joint error " << e << " m\n";
+    for (const auto& [target, c] : channels) {
+      for (double v : c.values) ASSERT_TRUE(std::isfinite(v)) << target;
+    }
+    // At the key (sample 25) r_shoulder sits at rotateY = 90 deg exactly
+    // and l_hip too; r_hip at -90.
+    EXPECT_NEAR(channels.at("r_shoulder/rotateY.ANGLE").values[25], 90.0, 1e-9);
+    EXPECT_NEAR(channels.at("l_hip/rotateY.ANGLE").values[25], 90.0, 1e-9);
+    EXPECT_NEAR(channels.at("r_hip/rotateY.ANGLE").values[25], -90.0, 1e-9);
+    // A turn about Y alone stays about Y through the lock: rotateY goes
+    // on to 180 (no flip to Z = X = 180 with Y coming back down), and
+    // rotateZ/rotateX stay 0.
+    EXPECT_NEAR(channels.at("l_hip/rotateY.ANGLE").values[50], 180.0, 1e-9);
+    EXPECT_LT(MaxAngleStepDeg(channels, "l_hip/rotateY.ANGLE"), 3.61);
+    for (const char* t : {"l_hip/rotateZ.ANGLE", "l_hip/rotateX.ANGLE",
+                          "r_hip/rotateZ.ANGLE", "r_hip/rotateX.ANGLE"}) {
+      EXPECT_LT(MaxAngleStepDeg(channels, t), 1e-9) << t;
+    }
+    // Whatever r_shoulder does near the lock, nothing spins by 360.
+    for (const char* a : {"rotateZ", "rotateY", "rotateX"}) {
+      const std::string target = std::string("r_shoulder/") + a + ".ANGLE";
+      EXPECT_LT(MaxAngleStepDeg(channels, target), 180.0) << target;
+    }
+  }
+}
+
 // --- schema validation --------------------------------------------------
 
 // Validates `dae` with xmllint against the official 1.4.1 schema, offline
@@ -521,6 +858,23 @@ TEST_F(ColladaSchemaTest, SanitizedNamesValidate) {
   const std::string path = dir_ + "/odd.dae";
   ASSERT_TRUE(SaveColladaAnimation(path, s, TwoKeys(s), {}));
   EXPECT_EQ(SchemaErrors(path, dir_ + "/odd.log"), "");
+}
+
+TEST_F(ColladaSchemaTest, MayaFormValidates) {
+  const Skeleton s = TwistedHumanoid();
+  ColladaExportOptions options = MayaOptions();
+  options.source_comment = "maya form";
+  std::string path = dir_ + "/maya.dae";
+  ASSERT_TRUE(SaveColladaAnimation(path, s, GestureTrack(s), options));
+  EXPECT_NE(ReadFile(path).value_or("").find("/translate\""), std::string::npos);
+  EXPECT_EQ(SchemaErrors(path, dir_ + "/maya.log"), "");
+  path = dir_ + "/maya-gimbal.dae";
+  ASSERT_TRUE(SaveColladaAnimation(path, s, GimbalTrack(s), options));
+  EXPECT_EQ(SchemaErrors(path, dir_ + "/maya-gimbal.log"), "");
+  const Skeleton odd = OddlyNamedSkeleton();
+  path = dir_ + "/maya-odd.dae";
+  ASSERT_TRUE(SaveColladaAnimation(path, odd, TwoKeys(odd), options));
+  EXPECT_EQ(SchemaErrors(path, dir_ + "/maya-odd.log"), "");
 }
 
 TEST_F(ColladaSchemaTest, ValidatorRejectsABrokenDocument) {
