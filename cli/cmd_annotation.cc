@@ -36,14 +36,21 @@ Frames n = floor(first key * fps) .. ceil(last key * fps), t = n / fps
 )";
 
 constexpr const char* kExportHelp = R"(usage: posebridge export A.anvil --track T --element I --collada OUT.dae
-         [--fps F] [--skeleton S]
+         [--collada-form matrix|maya] [--fps F] [--skeleton S]
        posebridge export A.anvil --track T --element I --bvh OUT.bvh
          [--fps F] [--skeleton S]
        posebridge export A.anvil --eaf OUT.eaf [--spec SPEC.xml] [--skeleton S]
 
 --collada  the skeleton and the interpolated animation of element I of track
-           T as COLLADA 1.4.1, sampled at --fps (default 25), in the form
-           Blender and assimp read back exactly.
+           T as COLLADA 1.4.1, sampled at --fps (default 25), LINEAR keys.
+--collada-form (default matrix):
+  matrix   one 4x4 matrix per joint and sample (<matrix sid="transform">),
+           the form Blender and assimp read back exactly
+  maya     Maya's joint stack: translate, jointOrientZ/Y/X (the rest
+           rotation), then animated rotateZ/Y/X angles in degrees, rotate
+           order xyz; continuous over time (past +-180 degrees, nearest
+           the previous frame at gimbal lock); a translate channel for the
+           root when it moves (docs/formats/collada-export.md)
 --bvh      the same as Biovision BVH (Blender, MotionBuilder, ...): metres,
            Y up, root position + ZXY Euler degrees per joint, one line per
            frame at --fps (docs/formats/bvh-export.md).
@@ -260,7 +267,8 @@ int CmdSample(const std::vector<std::string>& argv, std::ostream& out, std::ostr
 
 int CmdExport(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   OptionSpec spec{
-      {"--track", "--element", "--fps", "--skeleton", "--collada", "--eaf", "--bvh", "--spec"},
+      {"--track", "--element", "--fps", "--skeleton", "--collada", "--collada-form", "--eaf",
+       "--bvh", "--spec"},
       {"--help"},
       1};
   auto args = Args::Parse("export", argv, spec);
@@ -276,6 +284,11 @@ int CmdExport(const std::vector<std::string>& argv, std::ostream& out, std::ostr
     return Usage(err, "export", "needs --collada OUT.dae, --bvh OUT.bvh or --eaf OUT.eaf");
   }
   if (args->Has("--spec") && !eaf) return Usage(err, "export", "--spec goes with --eaf");
+  if (args->Has("--collada-form") && !collada) {
+    return Usage(err, "export", "--collada-form goes with --collada");
+  }
+  auto form = ParseColladaTransformForm(args->GetOr("--collada-form", "matrix"));
+  if (!form) return Usage(err, "export", "--collada-form: " + form.error().message);
   auto fps = Fps(*args);
   if (!fps) return Usage(err, "export", fps.error().message);
   if (args->positional().empty()) return Usage(err, "export", "name an annotation file");
@@ -294,6 +307,7 @@ int CmdExport(const std::vector<std::string>& argv, std::ostream& out, std::ostr
   if (collada) {
     ColladaExportOptions opts;
     opts.fps = *fps;
+    opts.transform_form = *form;
     opts.source_comment = args->positional()[0] + " track '" + loaded->track + "' element " +
                           std::to_string(loaded->element);
     const std::string path = *args->Get("--collada");
@@ -306,7 +320,11 @@ int CmdExport(const std::vector<std::string>& argv, std::ostream& out, std::ostr
       return kExitFailure;
     }
     out << "wrote " << path << " (" << loaded->keys.size() << " key poses, sampled at " << *fps
-        << " fps)\n";
+        << " fps";
+    if (*form != ColladaTransformForm::kMatrix) {
+      out << ", " << ColladaTransformFormName(*form) << " form";
+    }
+    out << ")\n";
   }
   if (bvh) {
     BvhExportOptions opts;

@@ -145,8 +145,8 @@ same contacts. What was recorded is saved even when the device goes away.
 constexpr const char* kCaptureHelp = R"(usage: posebridge capture [--device URI | --replay FILE] -o OUT.anvil
          [--annotation IN.anvil | --video VIDEO] [--track T] [--element I]
          [--on-button | --at T1,T2,...] [--video-offset S] [--fps F]
-         [--collada OUT.dae] [--skeleton S] [--speed X | --fast] [--duration S]
-         [--json]
+         [--collada OUT.dae [--collada-form matrix|maya]] [--skeleton S]
+         [--speed X | --fast] [--duration S] [--json]
 
 Captures key poses from a puppet into an ANVIL annotation: one key pose per
 press of the puppet's capture button (--on-button, the default), or at the
@@ -160,7 +160,9 @@ element: a new one after the track's last index, spanning the keys).
 Without --annotation a new annotation is made, with a spec (OUT.spec.xml)
 that declares the track's TimestampedPose attribute and names --video as its
 master video. --collada also writes
-the interpolated animation. Without --device or --replay, the built-in
+the interpolated animation, as one matrix per joint and frame, or with
+--collada-form maya as Maya's translate / jointOrientZ/Y/X / rotateZ/Y/X
+joint stack with animated angles (see 'posebridge export --help'). Without --device or --replay, the built-in
 virtual puppet session (sim:virtual-puppet) is used. Replays and the
 simulator run as fast as possible unless --speed is given.
 
@@ -569,7 +571,8 @@ int CmdRecord(const std::vector<std::string>& argv, std::ostream& out, std::ostr
 
 int CmdCapture(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   OptionSpec spec{{"--device", "--replay", "-o", "--annotation", "--video", "--track", "--element", "--at",
-                   "--video-offset", "--fps", "--collada", "--skeleton", "--speed", "--duration",
+                   "--video-offset", "--fps", "--collada", "--collada-form", "--skeleton", "--speed",
+                   "--duration",
                    "--faults", "--mapping", "--filter-min-cutoff", "--filter-beta",
                    "--filter-d-cutoff", "--calibration"},
                   {"--on-button", "--fast", "--json", "--help", "--filter", "--no-filter",
@@ -588,6 +591,11 @@ int CmdCapture(const std::vector<std::string>& argv, std::ostream& out, std::ost
   if (!args->Has("-o")) return usage("needs -o OUT.anvil");
   if (args->Has("--device") && args->Has("--replay")) return usage("--device and --replay exclude each other");
   if (args->Has("--at") && args->Has("--on-button")) return usage("--at and --on-button exclude each other");
+  if (args->Has("--collada-form") && !args->Has("--collada")) {
+    return usage("--collada-form goes with --collada");
+  }
+  auto collada_form = ParseColladaTransformForm(args->GetOr("--collada-form", "matrix"));
+  if (!collada_form) return usage("--collada-form: " + collada_form.error().message);
   std::string uri = "sim:virtual-puppet";
   if (auto d = args->Get("--device")) uri = *d;
   if (auto r = args->Get("--replay")) uri = "replay:" + *r;
@@ -798,6 +806,7 @@ int CmdCapture(const std::vector<std::string>& argv, std::ostream& out, std::ost
   if (collada) {
     ColladaExportOptions opts;
     opts.fps = fps_v;
+    opts.transform_form = *collada_form;
     opts.source_comment = out_path + " track '" + track + "' element " + std::to_string(element);
     if (auto s = SaveColladaAnimation(*collada, *skel, keys, opts); !s) {
       return Report(err, "capture", s.error());

@@ -319,6 +319,72 @@ TEST(CliExport, WritesColladaBvhAndEaf) {
   EXPECT_FALSE(std::filesystem::exists(dir + "/all.eaf"));
 }
 
+TEST(CliExport, ColladaFormMayaWritesRotateChannelsAndBadFormsAreUsageErrors) {
+  const std::string dir = testing::TempDir("cli-export-maya");
+  const std::string anvil = testing::SourcePath("examples/gestures.anvil");
+  const std::vector<std::string> base = {"export", anvil, "--track", "gesture", "--element", "1"};
+  auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> argv = base;
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return RunCli(argv);
+  };
+  RunResult r = with({"--collada", dir + "/maya.dae", "--collada-form", "maya"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("maya form"), std::string::npos) << r.out;
+  const std::string maya = ReadFile(dir + "/maya.dae").value_or("");
+  EXPECT_NE(maya.find("<rotate sid=\"jointOrientZ\">0 0 1 "), std::string::npos);
+  EXPECT_NE(maya.find("target=\"l_shoulder/rotateZ.ANGLE\""), std::string::npos);
+  EXPECT_NE(maya.find("target=\"l_elbow/rotateX.ANGLE\""), std::string::npos);
+  EXPECT_EQ(maya.find("sid=\"transform\""), std::string::npos);
+  // matrix is the default, and can be named.
+  r = with({"--collada", dir + "/matrix.dae", "--collada-form", "matrix"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string matrix = ReadFile(dir + "/matrix.dae").value_or("");
+  EXPECT_NE(matrix.find("target=\"l_shoulder/transform\""), std::string::npos);
+  EXPECT_EQ(matrix.find("rotateZ"), std::string::npos);
+  // Bad values and a form without --collada: usage errors, nothing written.
+  for (const auto& extra : std::vector<std::vector<std::string>>{
+           {"--collada", dir + "/bad.dae", "--collada-form", "euler"},
+           {"--collada", dir + "/bad.dae", "--collada-form", ""},
+           {"--collada", dir + "/bad.dae", "--collada-form", "MAYA"},
+           {"--bvh", dir + "/bad.bvh", "--collada-form", "maya"}}) {
+    r = with(extra);
+    EXPECT_EQ(r.code, 2) << extra[3] << ": " << r.err;
+    EXPECT_NE(r.err.find("--collada-form"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("see: posebridge export --help"), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+  r = with({"--collada", dir + "/bad.dae", "--collada-form", "euler"});
+  EXPECT_NE(r.err.find("unknown COLLADA transform form 'euler' (available: matrix, maya)"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/bad.dae"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/bad.bvh"));
+  // The help names the flag.
+  r = RunCli({"export", "--help"});
+  EXPECT_NE(r.out.find("--collada-form"), std::string::npos);
+  r = RunCli({"capture", "--help"});
+  EXPECT_NE(r.out.find("--collada-form matrix|maya"), std::string::npos);
+}
+
+TEST(CliCapture, ColladaFormMayaGoesToTheCaptureExport) {
+  const std::string dir = testing::TempDir("cli-capture-maya");
+  RunResult r = RunCli({"capture", "--replay", kExample, "-o", dir + "/wave.anvil", "--collada",
+                        dir + "/wave.dae", "--collada-form", "maya"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string dae = ReadFile(dir + "/wave.dae").value_or("");
+  EXPECT_NE(dae.find("target=\"l_shoulder/rotateZ.ANGLE\""), std::string::npos);
+  r = RunCli({"capture", "-o", dir + "/x.anvil", "--collada", dir + "/x.dae", "--collada-form",
+              "quaternion"});
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("unknown COLLADA transform form 'quaternion'"), std::string::npos)
+      << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/x.anvil"));
+  r = RunCli({"capture", "-o", dir + "/y.anvil", "--collada-form", "maya"});
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("--collada-form goes with --collada"), std::string::npos) << r.err;
+}
+
 TEST(CliSkeleton, PrintsTheDefaultHumanoidAsJson) {
   const RunResult r = RunCli({"skeleton", "default", "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
