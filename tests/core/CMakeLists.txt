@@ -25,6 +25,8 @@ if(assimp_FOUND)
               LIBS pb_core assimp::assimp LABELS assimp)
   pb_add_test(collada_animation_assimp_test SOURCES formats/collada_animation_assimp_test.cc
               LIBS pb_core pugixml::pugixml assimp::assimp LABELS assimp)
+  pb_add_test(collada_export_assimp_test SOURCES formats/collada_export_assimp_test.cc
+              LIBS pb_core assimp::assimp LABELS assimp)
 else()
   message(STATUS "assimp not found: collada_assimp_test is not built (apt-get install libassimp-dev)")
 endif()

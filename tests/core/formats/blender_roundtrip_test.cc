@@ -2,7 +2,10 @@
 // the default humanoid goes out through SaveColladaAnimation, Blender imports
 // it (tests/scripts/blender_joint_positions.py) and reports every bone head
 // in world space at each sampled frame and at times between frames; those
-// must match posebridge FK of KeyPoseTrack::Sample within 0.1 mm.
+// must match posebridge FK of KeyPoseTrack::Sample within 0.1 mm. The
+// decomposed (Maya) form, translate / jointOrientZ/Y/X / rotateZ/Y/X with
+// angle channels, is checked the same way at every sampled frame (between
+// frames Blender interpolates the angles, not the rotations: not SLERP).
 //
 // Label "blender"; skipped with a message when `blender` is not on PATH.
 #include <gtest/gtest.h>
@@ -25,6 +28,7 @@
 #include "core/io/file.h"
 #include "core/kinematics/forward_kinematics.h"
 #include "core/skeleton/default_humanoid.h"
+#include "tests/helpers/collada_tracks.h"
 #include "tests/helpers/gtest_math.h"
 #include "tests/helpers/test_data.h"
 
@@ -232,6 +236,116 @@ TEST_F(ColladaBlenderRoundTripTest, OtherFrameRateAndHeldPosesOutsideTheKeys) {
   std::cout << "max bone-head error vs FK: "
             << *std::max_element(errors_m.begin(), errors_m.end()) << " m over "
             << times.size() << " times\n";
+}
+
+// `track` with the root held at its rest translation.
+KeyPoseTrack WithStillRoot(const Skeleton& s, const KeyPoseTrack& track) {
+  KeyPoseTrack out;
+  for (const KeyPose& key : track.keys()) {
+    KeyPose still = key;
+    still.pose.root_translation_m = s.rest_locals()[0].translation_m;
+    EXPECT_TRUE(out.Insert(s, still).has_value());
+  }
+  return out;
+}
+
+std::vector<double> EveryFrame(int last_frame) {
+  std::vector<double> times;
+  for (int k = 0; k <= last_frame; ++k) times.push_back(k / 25.0);
+  return times;
+}
+
+ColladaExportOptions MayaOptions() {
+  ColladaExportOptions options;
+  options.fps = 25.0;
+  options.transform_form = ColladaTransformForm::kDecomposedRotations;
+  return options;
+}
+
+// The decomposed (Maya) form, every joint's rotation as rotateZ/Y/X angles,
+// at every sampled frame: the gesture, a joint turning past 180 degrees and
+// joints through gimbal lock, on the default humanoid with its root at rest.
+// (What Blender 3.4 gets wrong in this form: the next test.)
+TEST_F(ColladaBlenderRoundTripTest, MayaFormBoneHeadsFollowFkAtEveryFrame) {
+  struct Case {
+    const char* name;
+    KeyPoseTrack track;
+    int last_frame;
+  };
+  const Skeleton s = DefaultHumanoid();
+  const Case cases[] = {
+      {"maya-gesture", WithStillRoot(s, GestureTrack(s)), 55},
+      {"maya-spin", testing::SpinTrack(s), 100},
+      {"maya-gimbal", testing::GimbalTrack(s), 50},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const std::vector<double> times = EveryFrame(c.last_frame);
+    RoundTrip rt;
+    ASSERT_NO_FATAL_FAILURE(RunBlender(blender_, c.name, s, c.track, MayaOptions(), times, rt));
+    const std::vector<double> errors_m = ExpectHeadsMatchFk(s, c.track, rt);
+    const double max_m = *std::max_element(errors_m.begin(), errors_m.end());
+    RecordProperty(std::string("max_error_m_") + c.name, std::to_string(max_m));
+    std::cout << c.name << ": max bone-head error vs FK " << max_m << " m at "
+              << times.size() << " frames\n";
+  }
+}
+
+// Blender 3.4's COLLADA importer maps animated <translate> and rotateX/Y/Z
+// of a JOINT node straight onto the pose bone's location and XYZ Euler
+// channels (measured: the action holds pose.bones["waist"].rotation_euler
+// curves, the bone is in XYZ mode). Both are relative to the bone's rest in
+// Blender, so (1) the root's translate channel, which holds the joint's
+// translation as COLLADA and Maya define it, is added to the rest
+// translation: every bone head is off by exactly the root's rest
+// translation; (2) where a joint's rest rotation (jointOrient) is not the
+// identity, Blender's bone frame differs from the joint frame and the angles
+// turn about the wrong axes. This test pins both, so that it fails (and the
+// docs get updated) when a Blender version reads the form right. Use the
+// matrix form for Blender.
+TEST_F(ColladaBlenderRoundTripTest, MayaFormWhatBlender34ReadsWrong) {
+  const Skeleton s = DefaultHumanoid();
+  const KeyPoseTrack moving = GestureTrack(s);
+  RoundTrip rt;
+  ASSERT_NO_FATAL_FAILURE(
+      RunBlender(blender_, "maya-moving-root", s, moving, MayaOptions(), EveryFrame(55), rt));
+  const Vec3 rest_root = s.rest_locals()[0].translation_m;
+  ASSERT_GT(rest_root.norm(), 0.5);
+  std::vector<Transform> fk(static_cast<size_t>(s.num_joints()));
+  const nlohmann::json& samples = rt.result.at("samples");
+  ASSERT_EQ(samples.size(), 56u);
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const double t = rt.times_s[i];
+    ASSERT_TRUE(LocalToModel(s, *moving.Sample(s, t), fk));
+    for (int j = 0; j < s.num_joints(); ++j) {
+      const Vec3 blender = FromBlenderWorld(samples[i].at("heads").at(s.name(j)));
+      EXPECT_VEC3_NEAR(fk[static_cast<size_t>(j)].translation_m + rest_root, blender,
+                       kToleranceM)
+          << s.name(j) << " at t=" << t << ": Blender no longer adds the translate "
+          << "channel to the rest? Update docs/formats/collada-export.md";
+    }
+  }
+
+  const Skeleton twisted = testing::TwistedHumanoid();
+  const KeyPoseTrack spin = testing::SpinTrack(twisted);
+  RoundTrip rt2;
+  ASSERT_NO_FATAL_FAILURE(
+      RunBlender(blender_, "maya-twisted", twisted, spin, MayaOptions(), EveryFrame(100), rt2));
+  std::vector<Transform> fk2(static_cast<size_t>(twisted.num_joints()));
+  double max_error_m = 0.0;
+  const nlohmann::json& samples2 = rt2.result.at("samples");
+  for (size_t i = 0; i < samples2.size(); ++i) {
+    ASSERT_TRUE(LocalToModel(twisted, *spin.Sample(twisted, rt2.times_s[i]), fk2));
+    for (int j = 0; j < twisted.num_joints(); ++j) {
+      const Vec3 blender = FromBlenderWorld(samples2[i].at("heads").at(twisted.name(j)));
+      max_error_m =
+          std::max(max_error_m, (blender - fk2[static_cast<size_t>(j)].translation_m).norm());
+    }
+  }
+  std::cout << "maya form, non-identity rest rotations: Blender is off by up to "
+            << max_error_m << " m\n";
+  EXPECT_GT(max_error_m, 0.01) << "Blender now reads jointOrient right? Update "
+                                  "docs/formats/collada-export.md and test it exactly";
 }
 
 }  // namespace
