@@ -38,10 +38,14 @@
 // matrix or three angles, which differ slightly from posebridge's SLERP.
 //
 // The document validates against the official COLLADA 1.4.1 schema in both
-// forms. Measured read-backs (tests/core/formats/): our own reader gives
-// joint positions within 1e-9 m of posebridge FK at every sample, Blender
-// 3.4 and assimp 5.2.5 within 1e-4 m (they compute in float). Units are
-// metres, Y up.
+// forms. Measured read-backs at every sample (tests/core/formats/): our own
+// readers give joint positions within 1e-9 m of posebridge FK in both
+// forms, assimp 5.2.5 within 1e-4 m in both (it computes in float). Blender
+// 3.4 reads the matrix form within 1e-4 m, but the decomposed form only
+// where the root stays at rest and the rest rotations are identities: its
+// importer puts the translate and rotate channels straight onto the pose
+// bone's location and Euler angles, relative to the bone's rest
+// (docs/formats/collada-export.md). Units are metres, Y up.
 //
 // Joint names that are not XML NCNames are rewritten ('_' for each bad
 // character, a numeric suffix when that collides) in the id, sid and name
