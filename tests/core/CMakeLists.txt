@@ -1,4 +1,5 @@
 pb_add_test(quat_test SOURCES math/quat_test.cc LIBS pb_core)
+pb_add_test(euler_test SOURCES math/euler_test.cc LIBS pb_core)
 pb_add_test(skeleton_test SOURCES skeleton/skeleton_test.cc LIBS pb_core)
 pb_add_test(skeleton_scaling_test SOURCES skeleton/skeleton_scaling_test.cc LIBS pb_core)
 pb_add_test(forward_kinematics_test SOURCES kinematics/forward_kinematics_test.cc LIBS pb_core)
@@ -25,6 +26,8 @@ if(assimp_FOUND)
               LIBS pb_core assimp::assimp LABELS assimp)
   pb_add_test(collada_animation_assimp_test SOURCES formats/collada_animation_assimp_test.cc
               LIBS pb_core pugixml::pugixml assimp::assimp LABELS assimp)
+  pb_add_test(collada_export_assimp_test SOURCES formats/collada_export_assimp_test.cc
+              LIBS pb_core assimp::assimp LABELS assimp)
 else()
   message(STATUS "assimp not found: collada_assimp_test is not built (apt-get install libassimp-dev)")
 endif()
