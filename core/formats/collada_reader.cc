@@ -529,6 +529,7 @@ Result<void> Reader::BuildJoints(pugi::xml_node root, pugi::xml_node scene) {
     Candidate c;
     c.scene = scene_of[j];
     ColladaJoint& joint = c.joint;
+    joint.scene_node = scene_of[j];
     joint.id = Attr(sn.node, "id");
     joint.sid = Attr(sn.node, "sid");
     joint.collada_name = Attr(sn.node, "name");

@@ -120,6 +120,10 @@ struct ColladaJoint {
   int parent = -1;
   // Where the <node> element starts in the (UTF-8) document, 1-based.
   int64_t line = 0;
+  // The node's place among the visual scene's nodes after instancing:
+  // depth-first, in document order, a node placed twice counted twice. The
+  // geometry reader (collada_geometry.h) attaches meshes by it.
+  int scene_node = -1;
   // false when the node is not type="JOINT" but a skin binds it.
   bool typed_joint = true;
   // The node's full world matrix in the visual scene, in model space

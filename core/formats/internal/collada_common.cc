@@ -246,6 +246,42 @@ Error At(ErrorCode code, std::string message, const std::string& file,
   return ax::NodeError(code, std::move(message), file, utf8, node);
 }
 
+Result<std::vector<double>> ElementNumbers(pugi::xml_node node, size_t expected,
+                                           const std::string& file, std::string_view utf8) {
+  std::string storage;
+  NumberList list;
+  ReadNumberList(TextView(node, &storage), &list);
+  if (expected != 0 && list.values.size() != expected) {
+    return Fail(At(ErrorCode::kParse,
+                   "<" + std::string(LocalName(node)) + "> needs " +
+                       std::to_string(expected) + " numbers, has " +
+                       std::to_string(list.values.size()),
+                   file, utf8, node));
+  }
+  if (!list.bad.empty()) {
+    return Fail(At(ErrorCode::kParse,
+                   "<" + std::string(LocalName(node)) + ">: \"" +
+                       std::string(list.bad.front()) + "\" is not a finite number",
+                   file, utf8, node));
+  }
+  return std::move(list.values);
+}
+
+Result<Mat4> NodeLocalMatrix(pugi::xml_node node, const std::string& file,
+                             std::string_view utf8) {
+  Mat4 local = Mat4::Identity();
+  for (pugi::xml_node c = node.first_child(); c; c = c.next_sibling()) {
+    if (!IsTransformElement(c)) continue;
+    const std::string_view name = LocalName(c);
+    auto v = ElementNumbers(c, TransformValueCount(name), file, utf8);
+    if (!v) return Fail(v.error());
+    auto m = TransformMatrix(name, v->data());
+    if (!m) return Fail(At(ErrorCode::kParse, std::move(m.error()), file, utf8, c));
+    local = local * *m;
+  }
+  return local;
+}
+
 Result<void> LoadDocument(std::string_view bytes, const std::string& file,
                           pugi::xml_document* doc, std::string* storage,
                           std::string_view* utf8) {

@@ -1,5 +1,6 @@
 // core/formats/internal/collada_common.h: what the COLLADA skeleton reader
-// (collada_reader.cc) and the animation reader (collada_animation.cc) share.
+// (collada_reader.cc), the animation reader (collada_animation.cc) and the
+// geometry reader (collada_geometry.cc) share.
 // Private to core/formats; not a public header.
 //
 // Loading (zip check, UTF-8/UTF-16 decoding, the <COLLADA> root), the
@@ -90,6 +91,18 @@ tl::expected<Mat4, std::string> TransformMatrix(std::string_view element_name,
 // Where a node is, for errors (see anvil_internal::NodeError).
 Error At(ErrorCode code, std::string message, const std::string& file,
          std::string_view utf8, pugi::xml_node node);
+
+// The numbers of an element's text: exactly `expected` of them (any count
+// when 0), all finite. Errors (kParse, at the element) read as the skeleton
+// reader's: "<rotate> needs 4 numbers, has 3", "<p>: \"x\" is not a finite
+// number".
+Result<std::vector<double>> ElementNumbers(pugi::xml_node node, size_t expected,
+                                           const std::string& file, std::string_view utf8);
+
+// A <node>'s local matrix: its transform elements multiplied in document
+// order (document units and axes, column vectors).
+Result<Mat4> NodeLocalMatrix(pugi::xml_node node, const std::string& file,
+                             std::string_view utf8);
 
 // Decodes `bytes` to UTF-8 (*utf8: a view of `bytes` when they are UTF-8
 // already, else of the decoded text in *storage), parses it into `*doc` and
