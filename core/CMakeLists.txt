@@ -18,6 +18,7 @@ add_library(pb_core
   formats/collada_writer.cc
   formats/collada_reader.cc formats/internal/collada_common.cc
   formats/collada_animation.cc
+  formats/collada_geometry.cc
   formats/anvil_spec.cc formats/anvil_annotation.cc formats/internal/anvil_xml.cc
   formats/eaf_writer.cc formats/bvh_writer.cc
   view/camera.cc

@@ -17,6 +17,7 @@ target_compile_definitions(bvh_blender_test PRIVATE PB_BVH_BLENDER_TEST)
 # The reader's conformance test also reads .zae through the CLI's LoadSkeleton.
 pb_add_test(collada_reader_test SOURCES formats/collada_reader_test.cc LIBS pb_core pb_cli)
 pb_add_test(collada_animation_test SOURCES formats/collada_animation_test.cc LIBS pb_core)
+pb_add_test(collada_geometry_test SOURCES formats/collada_geometry_test.cc LIBS pb_core)
 # Joint positions against assimp 5.2.5 (libassimp-dev); built only when found.
 find_package(assimp QUIET)
 if(assimp_FOUND)
@@ -24,6 +25,8 @@ if(assimp_FOUND)
               LIBS pb_core assimp::assimp LABELS assimp)
   pb_add_test(collada_animation_assimp_test SOURCES formats/collada_animation_assimp_test.cc
               LIBS pb_core pugixml::pugixml assimp::assimp LABELS assimp)
+  pb_add_test(collada_geometry_assimp_test SOURCES formats/collada_geometry_assimp_test.cc
+              LIBS pb_core assimp::assimp LABELS assimp)
 else()
   message(STATUS "assimp not found: collada_assimp_test is not built (apt-get install libassimp-dev)")
 endif()

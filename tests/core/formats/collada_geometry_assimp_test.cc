@@ -1,0 +1,258 @@
+// tests/core/formats/collada_geometry_assimp_test.cc: our COLLADA meshes
+// against assimp 5.2.5 (Debian's libassimp-dev), label "assimp".
+//
+// For every file in ../shared/data/collada that has geometry, assimp imports
+// it in a child process (it crashes on one file, see kAssimpCannot) with no
+// post-processing flag, and per node that holds meshes we compare the number
+// of triangles (assimp keeps polygons: a face of n corners counts n - 2) and
+// the model-space bounding box of the vertices within 1e-5 m: assimp's
+// vertices are in the node's frame, so its box is of root * ... * node *
+// vertex (the root holds unit and up axis, see collada_assimp_test.cc);
+// ours is of joint_frame * position (rigid) or position (skinned). assimp
+// names nodes by id, else sid, else name; ColladaMesh::node is the id, else
+// the name. A COLLADA geometry with several primitive groups is several
+// aiMeshes in one node: they are summed per node.
+//
+// Vertex counts differ by design and are printed only: assimp makes one
+// vertex per face corner, we one per distinct (position, normal) pair.
+#include <assimp/Importer.hpp>
+#include <assimp/scene.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "core/formats/collada_geometry.h"
+#include "core/io/file.h"
+#include "tests/helpers/test_data.h"
+
+namespace pb {
+namespace {
+
+struct Box {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300);
+  Eigen::Vector3d hi = Eigen::Vector3d::Constant(-1e300);
+  void Add(const Eigen::Vector3d& p) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  void Add(const Box& b) {
+    lo = lo.cwiseMin(b.lo);
+    hi = hi.cwiseMax(b.hi);
+  }
+  double Distance(const Box& b) const {
+    return std::max((lo - b.lo).cwiseAbs().maxCoeff(), (hi - b.hi).cwiseAbs().maxCoeff());
+  }
+};
+
+struct NodeMeshes {
+  int64_t triangles = 0;
+  int64_t vertices = 0;
+  Box box;
+};
+
+struct AssimpResult {
+  bool ok = false;
+  std::string failure;
+  std::map<std::string, NodeMeshes> nodes;
+};
+
+void Collect(const aiScene* scene, const aiNode* n, const aiMatrix4x4& parent_world,
+             FILE* out) {
+  const aiMatrix4x4 world = parent_world * n->mTransformation;
+  for (unsigned k = 0; k < n->mNumMeshes; ++k) {
+    const aiMesh* mesh = scene->mMeshes[n->mMeshes[k]];
+    int64_t triangles = 0;
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+      if (mesh->mFaces[f].mNumIndices >= 3) triangles += mesh->mFaces[f].mNumIndices - 2;
+    }
+    Box box;
+    for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
+      const aiVector3D p = world * mesh->mVertices[v];
+      box.Add(Eigen::Vector3d(p.x, p.y, p.z));
+    }
+    std::fprintf(out, "M\t%u\t%lld\t%.17g %.17g %.17g %.17g %.17g %.17g\t%s\n",
+                 mesh->mNumVertices, static_cast<long long>(triangles), box.lo.x(), box.lo.y(),
+                 box.lo.z(), box.hi.x(), box.hi.y(), box.hi.z(), n->mName.C_Str());
+  }
+  for (unsigned i = 0; i < n->mNumChildren; ++i) Collect(scene, n->mChildren[i], world, out);
+}
+
+// As collada_assimp_test.cc: a crash or a hang (60 s) fails one file only.
+AssimpResult ImportInChild(const std::string& path) {
+  AssimpResult result;
+  int fds[2];
+  if (pipe(fds) != 0) {
+    result.failure = "pipe() failed";
+    return result;
+  }
+  std::fflush(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    close(fds[0]);
+    alarm(60);
+    FILE* out = fdopen(fds[1], "w");
+    Assimp::Importer importer;
+    const aiScene* scene = importer.ReadFile(path, 0);
+    if (scene == nullptr || scene->mRootNode == nullptr) {
+      std::fprintf(out, "E\t%s\n", importer.GetErrorString());
+    } else {
+      Collect(scene, scene->mRootNode, aiMatrix4x4(), out);
+      std::fprintf(out, "D\n");
+    }
+    std::fclose(out);
+    _exit(0);
+  }
+  close(fds[1]);
+  std::string text;
+  char buffer[4096];
+  ssize_t got = 0;
+  while ((got = read(fds[0], buffer, sizeof buffer)) > 0) {
+    text.append(buffer, static_cast<size_t>(got));
+  }
+  close(fds[0]);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (WIFSIGNALED(status)) {
+    result.failure = "assimp died of signal " + std::to_string(WTERMSIG(status));
+    return result;
+  }
+  std::istringstream lines(text);
+  std::string line;
+  while (std::getline(lines, line)) {
+    if (line.rfind("E\t", 0) == 0) {
+      result.failure = "assimp: " + line.substr(2);
+      return result;
+    }
+    if (line == "D") result.ok = true;
+    if (line.rfind("M\t", 0) != 0) continue;
+    std::istringstream in(line.substr(2));
+    NodeMeshes m;
+    Box b;
+    in >> m.vertices >> m.triangles >> b.lo.x() >> b.lo.y() >> b.lo.z() >> b.hi.x() >>
+        b.hi.y() >> b.hi.z();
+    in.get();
+    std::string name;
+    std::getline(in, name);
+    NodeMeshes& n = result.nodes[name];
+    n.vertices += m.vertices;
+    n.triangles += m.triangles;
+    n.box.Add(b);
+  }
+  if (!result.ok && result.failure.empty()) result.failure = "assimp gave no scene";
+  return result;
+}
+
+std::map<std::string, NodeMeshes> Ours(const ColladaGeometry& g) {
+  std::map<std::string, NodeMeshes> nodes;
+  for (const ColladaMesh& m : g.meshes) {
+    NodeMeshes& n = nodes[m.node];
+    n.vertices += static_cast<int64_t>(m.positions.size());
+    n.triangles += static_cast<int64_t>(m.triangles.size() / 3);
+    for (const Eigen::Vector3d& p : m.positions) {
+      n.box.Add(m.kind == ColladaMeshKind::kRigid
+                    ? Eigen::Vector3d((m.joint_frame * p.homogeneous()).head<3>())
+                    : p);
+    }
+  }
+  return nodes;
+}
+
+// Files on which assimp 5.2.5 gives no answer, and what is checked instead.
+const std::map<std::string, std::string>& AssimpCannot() {
+  static const std::map<std::string, std::string> m = {
+      // assimp: "Cannot parse string '  0.0 0.0 ...' as a real number" (its
+      // bug: COLLADA number lists are XML Schema lists, whitespace is
+      // collapsed). Checked in collada_geometry_test (it reads) only.
+      {"assimp/library_animation_clips.dae", "none"},
+      // assimp: "Unsupported URL format in instance_image" (a 1.5 effect).
+      // The same scene as the 1.4 file (SOURCES.md): compared with assimp's
+      // result for that one.
+      {"collada-dom/1.5/Seymour.dae", "collada-dom/1.4/Seymour.dae"},
+      // assimp segfaults in its skin code (SOURCES.md).
+      {"cts/skin_4_influence_softimage75.dae", "none"},
+  };
+  return m;
+}
+
+std::vector<std::string> FilesWithGeometry() {
+  std::vector<std::string> files;
+  const std::filesystem::path dir = testing::SharedDataPath("collada");
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir)) {
+    std::string ext = e.path().extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (!e.is_regular_file() || ext != ".dae") continue;
+    auto bytes = ReadFile(e.path().string());
+    if (bytes && bytes->find("<geometry") != std::string::npos) {
+      files.push_back(std::filesystem::relative(e.path(), dir).generic_string());
+    }
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+void ExpectAgrees(const std::string& file, const ColladaGeometry& geo, const AssimpResult& theirs) {
+  const std::map<std::string, NodeMeshes> ours = Ours(geo);
+  double worst = 0.0;
+  int64_t triangles = 0, our_vertices = 0, their_vertices = 0;
+  for (const auto& [name, n] : ours) {
+    const auto it = theirs.nodes.find(name);
+    ASSERT_NE(it, theirs.nodes.end()) << "assimp has no meshes in node " << name;
+    EXPECT_EQ(n.triangles, it->second.triangles) << name;
+    const double d = n.box.Distance(it->second.box);
+    EXPECT_LE(d, 1e-5) << name << ": ours " << n.box.lo.transpose() << " .. "
+                       << n.box.hi.transpose() << ", assimp " << it->second.box.lo.transpose()
+                       << " .. " << it->second.box.hi.transpose();
+    worst = std::max(worst, d);
+    triangles += n.triangles;
+    our_vertices += n.vertices;
+    their_vertices += it->second.vertices;
+  }
+  EXPECT_EQ(ours.size(), theirs.nodes.size()) << "nodes with meshes";
+  std::printf("[ assimp   ] %-44s %2zu nodes, %6lld triangles, vertices %lld (assimp %lld), "
+              "largest box difference %.3g m\n",
+              file.c_str(), ours.size(), static_cast<long long>(triangles),
+              static_cast<long long>(our_vertices), static_cast<long long>(their_vertices),
+              worst);
+}
+
+TEST(ColladaGeometryAssimpTest, TrianglesAndBoxesAgreeWithAssimp) {
+  PB_REQUIRE_SHARED_DATA("collada");
+  const std::vector<std::string> files = FilesWithGeometry();
+  ASSERT_FALSE(files.empty());
+  std::map<std::string, AssimpResult> imported;
+  for (const std::string& f : files) {
+    SCOPED_TRACE(f);
+    const std::string path = testing::SharedDataPath("collada/" + f);
+    const auto ours = LoadColladaGeometry(path);
+    ASSERT_TRUE(ours.has_value()) << ours.error().ToString();
+    const AssimpResult theirs = ImportInChild(path);
+    imported[f] = theirs;
+    const auto cannot = AssimpCannot().find(f);
+    if (cannot == AssimpCannot().end() || theirs.ok) {
+      ASSERT_TRUE(theirs.ok) << theirs.failure;
+      ExpectAgrees(f, *ours, theirs);
+      continue;
+    }
+    std::printf("[ assimp   ] %-44s assimp fails (%s); checked against: %s\n", f.c_str(),
+                theirs.failure.c_str(), cannot->second.c_str());
+    if (cannot->second != "none") {
+      const auto other = imported.find(cannot->second);
+      ASSERT_NE(other, imported.end()) << "compare after " << cannot->second;
+      ASSERT_TRUE(other->second.ok);
+      ExpectAgrees(f + " (vs 1.4 by assimp)", *ours, other->second);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace pb
