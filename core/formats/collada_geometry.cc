@@ -941,10 +941,11 @@ Result<void> GeometryReader::PlaceController(pugi::xml_node instance, pugi::xml_
   }
   const Mat4& d = out_.document_to_model;
   const Mat4 d_inverse = d.inverse();
+  const Mat4 unit = Linear(out_.unit_m * Mat3::Identity());
   mesh.inverse_bind_model.assign(entries, Mat4::Identity());
   if (matched != nullptr) {
     for (size_t j = 0; j < entries && j < matched->inverse_bind_matrices.size(); ++j) {
-      mesh.inverse_bind_model[j] = d * matched->inverse_bind_matrices[j] * d_inverse;
+      mesh.inverse_bind_model[j] = unit * matched->inverse_bind_matrices[j] * d_inverse;
     }
   }
   auto weights = ReadWeights(skin, **local, entries, matched, &mesh);

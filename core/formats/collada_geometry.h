@@ -42,8 +42,9 @@
 // source is the geometry, or a <morph> controller whose base geometry is
 // read (its targets are not: a note says so). Positions and normals are
 // model space at the bind pose: document_to_model * bind_shape_matrix *
-// position (the instancing node's own transform is not applied: COLLADA
-// 1.4.1 spec, 8-70 "skin": the joints place the skinned mesh). Per vertex
+// position (the instancing node's own transform is not applied: in
+// COLLADA's skinning equation the joints' world matrices alone place the
+// skinned vertices, as assimp and Blender agree). Per vertex
 // the influences from <vertex_weights> (vcount, v, its JOINT and WEIGHT
 // inputs): joints as ColladaSkeleton::joints indices, taken from the
 // matching ColladaSkeleton::skins entry (so joint names resolve as the
@@ -146,10 +147,14 @@ struct ColladaMesh {
   // ColladaSkeleton::skins (-1 when the skeleton has none for it).
   std::string controller_id;
   int skin = -1;
-  // Per skin JOINT entry: INV_BIND_MATRIX in model space,
-  // document_to_model * ibm * inverse(document_to_model), so that a joint's
-  // model-space world matrix times it times a position gives the skinned
-  // position. Identity where the skin has no INV_BIND_MATRIX.
+  // Per skin JOINT entry: unit_m * INV_BIND_MATRIX * inverse(
+  // document_to_model). It maps a model-space bind-shape position into the
+  // joint's frame in metres: the frame whose model-space matrix is the
+  // joint's world transform (a FK Transform of the skeleton, or
+  // ColladaJoint::model_matrix / unit_m for the scene pose). So a skinned
+  // position is sum over influences of weight * world(joint) *
+  // inverse_bind_model[entry] * position. Identity where the skin has no
+  // INV_BIND_MATRIX.
   std::vector<Eigen::Matrix4d> inverse_bind_model;
   // Influences of vertex v: [influence_begin[v], influence_begin[v + 1]) into
   // the three arrays below (influence_begin has positions.size() + 1 entries).

@@ -13,8 +13,19 @@
 // the name. A COLLADA geometry with several primitive groups is several
 // aiMeshes in one node: they are summed per node.
 //
+// Skinned meshes are compared at the scene pose (each vertex skinned by
+// the joints' visual-scene transforms; assimp: bone node world * offset
+// matrix), which checks bind shape, weights, joints and INV_BIND_MATRIX
+// together. (Their raw vertices differ by design: ours are the bind shape
+// in model space, bind_shape_matrix applied and the instancing node's
+// transform not; assimp keeps the file's vertices under that node and folds
+// bind_shape_matrix into the bone offsets.)
+//
 // Vertex counts differ by design and are printed only: assimp makes one
 // vertex per face corner, we one per distinct (position, normal) pair.
+//
+// Among the files assimp reads and binds as COLLADA says, no node differs
+// by more than 1e-5 m; the others are listed in AssimpCannot().
 #include <assimp/Importer.hpp>
 #include <assimp/scene.h>
 #include <gtest/gtest.h>
@@ -74,9 +85,29 @@ void Collect(const aiScene* scene, const aiNode* n, const aiMatrix4x4& parent_wo
     for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
       if (mesh->mFaces[f].mNumIndices >= 3) triangles += mesh->mFaces[f].mNumIndices - 2;
     }
+    // Skinned meshes at the scene pose: sum of weight * bone node world *
+    // offset matrix * vertex (the offset is INV_BIND_MATRIX times
+    // bind_shape_matrix), divided by the vertex's total weight.
+    std::vector<aiVector3D> skinned(mesh->mNumVertices, aiVector3D(0, 0, 0));
+    std::vector<float> total(mesh->mNumVertices, 0.0f);
+    for (unsigned b = 0; b < mesh->mNumBones; ++b) {
+      const aiBone* bone = mesh->mBones[b];
+      const aiNode* joint = scene->mRootNode->FindNode(bone->mName);
+      if (joint == nullptr) continue;
+      aiMatrix4x4 joint_world = joint->mTransformation;
+      for (const aiNode* p = joint->mParent; p != nullptr; p = p->mParent) {
+        joint_world = p->mTransformation * joint_world;
+      }
+      const aiMatrix4x4 m = joint_world * bone->mOffsetMatrix;
+      for (unsigned w = 0; w < bone->mNumWeights; ++w) {
+        const aiVertexWeight& vw = bone->mWeights[w];
+        skinned[vw.mVertexId] += vw.mWeight * (m * mesh->mVertices[vw.mVertexId]);
+        total[vw.mVertexId] += vw.mWeight;
+      }
+    }
     Box box;
     for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
-      const aiVector3D p = world * mesh->mVertices[v];
+      const aiVector3D p = total[v] > 0.0f ? skinned[v] / total[v] : world * mesh->mVertices[v];
       box.Add(Eigen::Vector3d(p.x, p.y, p.z));
     }
     std::fprintf(out, "M\t%u\t%lld\t%.17g %.17g %.17g %.17g %.17g %.17g\t%s\n",
@@ -151,16 +182,44 @@ AssimpResult ImportInChild(const std::string& path) {
   return result;
 }
 
-std::map<std::string, NodeMeshes> Ours(const ColladaGeometry& g) {
+// A skinned vertex at the scene pose: sum of weight * the joint's frame
+// (model_matrix / unit_m) * inverse_bind_model * position over its resolved influences (the bind
+// shape entry -1 keeps the position), divided by their total weight.
+Eigen::Vector3d SkinnedAtScenePose(const ColladaMesh& m, const ColladaSkeleton& skeleton,
+                                   size_t v) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  double total = 0.0;
+  for (uint32_t i = m.influence_begin[v]; i < m.influence_begin[v + 1]; ++i) {
+    const int joint = m.influence_joints[i];
+    const int entry = m.influence_entries[i];
+    const double w = m.influence_weights[i];
+    if (entry < 0) {
+      sum += w * m.positions[v];
+    } else if (joint >= 0) {
+      // The joint's frame at the scene pose, metres: model_matrix / unit_m.
+      Eigen::Matrix4d frame = skeleton.joints[static_cast<size_t>(joint)].model_matrix;
+      frame.topLeftCorner<3, 3>() /= skeleton.unit_m;
+      sum += w * (frame * m.inverse_bind_model[static_cast<size_t>(entry)] *
+                  m.positions[v].homogeneous())
+                     .head<3>();
+    } else {
+      continue;
+    }
+    total += w;
+  }
+  return total > 0.0 ? Eigen::Vector3d(sum / total) : m.positions[v];
+}
+
+std::map<std::string, NodeMeshes> Ours(const ColladaGeometry& g, const ColladaSkeleton& skeleton) {
   std::map<std::string, NodeMeshes> nodes;
   for (const ColladaMesh& m : g.meshes) {
     NodeMeshes& n = nodes[m.node];
     n.vertices += static_cast<int64_t>(m.positions.size());
     n.triangles += static_cast<int64_t>(m.triangles.size() / 3);
-    for (const Eigen::Vector3d& p : m.positions) {
+    for (size_t v = 0; v < m.positions.size(); ++v) {
       n.box.Add(m.kind == ColladaMeshKind::kRigid
-                    ? Eigen::Vector3d((m.joint_frame * p.homogeneous()).head<3>())
-                    : p);
+                    ? Eigen::Vector3d((m.joint_frame * m.positions[v].homogeneous()).head<3>())
+                    : SkinnedAtScenePose(m, skeleton, v));
     }
   }
   return nodes;
@@ -179,6 +238,26 @@ const std::map<std::string, std::string>& AssimpCannot() {
       {"collada-dom/1.5/Seymour.dae", "collada-dom/1.4/Seymour.dae"},
       // assimp segfaults in its skin code (SOURCES.md).
       {"cts/skin_4_influence_softimage75.dae", "none"},
+      // Two skeletons: joint1..joint6 with ids (no sids) bend by +20
+      // degrees per joint, joint7.. with sids joint1..joint6 (no ids) bend
+      // by -20: mirror images in x. The skin's Name_array holds
+      // "joint1 ... joint6" and <skeleton> is the visual scene. The COLLADA
+      // 1.4.1 specification (<instance_controller>: <skeleton> says where
+      // the skin starts searching for its joint nodes; a Name_array of a
+      // JOINT source holds sids) makes the entries sids searched below the
+      // skeleton root, which is what this CTS case ("Test a source of a
+      // skin using Name_array to reference joints with the joint's sid")
+      // checks; assimp 5.2.5 binds bones by node name/id instead and so
+      // skins to the other skeleton. Checked: our box is assimp's mirrored
+      // in x.
+      {"cts/skin_search_sid_first_maya80.dae", "mirror x"},
+      // assimp 5.2.5 reads no mesh for this instance_controller of a
+      // <morph> whose source is a skin controller (measured: node "grid"
+      // holds none; the only aiMesh is the bone stand-in that assimp's
+      // SkeletonMeshBuilder puts into the root node of a scene without
+      // meshes). Checked in collada_geometry_test (it reads, weights sum
+      // to 1); here only that assimp still has no mesh in our nodes.
+      {"cts/morph_on_skin_softimage8.dae", "assimp has no mesh"},
   };
   return m;
 }
@@ -200,8 +279,9 @@ std::vector<std::string> FilesWithGeometry() {
   return files;
 }
 
-void ExpectAgrees(const std::string& file, const ColladaGeometry& geo, const AssimpResult& theirs) {
-  const std::map<std::string, NodeMeshes> ours = Ours(geo);
+void ExpectAgrees(const std::string& file, const ColladaGeometry& geo,
+                  const ColladaSkeleton& skeleton, const AssimpResult& theirs) {
+  const std::map<std::string, NodeMeshes> ours = Ours(geo, skeleton);
   double worst = 0.0;
   int64_t triangles = 0, our_vertices = 0, their_vertices = 0;
   for (const auto& [name, n] : ours) {
@@ -233,14 +313,37 @@ TEST(ColladaGeometryAssimpTest, TrianglesAndBoxesAgreeWithAssimp) {
   for (const std::string& f : files) {
     SCOPED_TRACE(f);
     const std::string path = testing::SharedDataPath("collada/" + f);
-    const auto ours = LoadColladaGeometry(path);
+    ColladaSkeleton skeleton;
+    const auto ours = LoadColladaGeometry(path, {}, {}, &skeleton);
     ASSERT_TRUE(ours.has_value()) << ours.error().ToString();
     const AssimpResult theirs = ImportInChild(path);
     imported[f] = theirs;
     const auto cannot = AssimpCannot().find(f);
+    if (cannot != AssimpCannot().end() && cannot->second == "mirror x") {
+      ASSERT_TRUE(theirs.ok) << theirs.failure;
+      AssimpResult mirrored = theirs;
+      for (auto& [name, n] : mirrored.nodes) {
+        const double lo = n.box.lo.x();
+        n.box.lo.x() = -n.box.hi.x();
+        n.box.hi.x() = -lo;
+      }
+      std::printf("[ assimp   ] %-44s assimp binds the other skeleton; vs assimp mirrored:\n",
+                  f.c_str());
+      ExpectAgrees(f + " (mirrored)", *ours, skeleton, mirrored);
+      continue;
+    }
+    if (cannot != AssimpCannot().end() && cannot->second == "assimp has no mesh") {
+      ASSERT_TRUE(theirs.ok) << theirs.failure;
+      const auto ours_by_node = Ours(*ours, skeleton);
+      if (std::none_of(ours_by_node.begin(), ours_by_node.end(),
+                       [&](const auto& n) { return theirs.nodes.count(n.first) != 0; })) {
+        std::printf("[ assimp   ] %-44s assimp gives no mesh; not compared\n", f.c_str());
+        continue;
+      }
+    }
     if (cannot == AssimpCannot().end() || theirs.ok) {
       ASSERT_TRUE(theirs.ok) << theirs.failure;
-      ExpectAgrees(f, *ours, theirs);
+      ExpectAgrees(f, *ours, skeleton, theirs);
       continue;
     }
     std::printf("[ assimp   ] %-44s assimp fails (%s); checked against: %s\n", f.c_str(),
@@ -249,7 +352,7 @@ TEST(ColladaGeometryAssimpTest, TrianglesAndBoxesAgreeWithAssimp) {
       const auto other = imported.find(cannot->second);
       ASSERT_NE(other, imported.end()) << "compare after " << cannot->second;
       ASSERT_TRUE(other->second.ok);
-      ExpectAgrees(f + " (vs 1.4 by assimp)", *ours, other->second);
+      ExpectAgrees(f + " (vs 1.4 by assimp)", *ours, skeleton, other->second);
     }
   }
 }

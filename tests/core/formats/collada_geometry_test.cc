@@ -337,7 +337,7 @@ TEST(ColladaGeometryTest, SkinnedMeshHasBindShapeAndWeights) {
   EXPECT_NEAR(m.influence_weights[m.influence_begin[3]], 2.0 / 3.0, 1e-15);
   EXPECT_TRUE(HasNote(geo.notes, "normalised"));
   EXPECT_TRUE(HasNote(geo.notes, "morph targets are not applied"));
-  // B's inverse bind matrix in model space (unit 1, Y up): translate -1.
+  // B's inverse bind matrix (unit 1, Y up: as written): translate -1.
   ASSERT_EQ(m.inverse_bind_model.size(), 2u);
   EXPECT_DOUBLE_EQ(m.inverse_bind_model[1](0, 3), -1.0);
 }
@@ -527,9 +527,13 @@ TEST(ColladaGeometryConformanceTest, SkinnedFilesBindEveryInfluence) {
       Vec3 skinned = Vec3::Zero();
       for (uint32_t i = m.influence_begin[v]; i < m.influence_begin[v + 1]; ++i) {
         const ColladaJoint& joint = skeleton.joints[static_cast<size_t>(m.influence_joints[i])];
+        // The joint's bind frame in model space, metres: document_to_model *
+        // inverse(IBM) / unit_m.
+        const Eigen::Matrix4d unit_inverse =
+            Eigen::Vector4d(1 / skeleton.unit_m, 1 / skeleton.unit_m, 1 / skeleton.unit_m, 1)
+                .asDiagonal();
         const Eigen::Matrix4d bind =
-            skeleton.document_to_model * joint.inverse_bind_matrix->inverse() *
-            skeleton.document_to_model.inverse();
+            skeleton.document_to_model * joint.inverse_bind_matrix->inverse() * unit_inverse;
         const size_t entry = static_cast<size_t>(m.influence_entries[i]);
         skinned += m.influence_weights[i] *
                    (bind * m.inverse_bind_model[entry] * m.positions[v].homogeneous()).head<3>();
