@@ -1,6 +1,7 @@
 // tests/fuzz/collada_reader_fuzz.cc: libFuzzer target for the COLLADA
-// skeleton reader (core/formats/collada_reader.h) and the animation reader
-// (core/formats/collada_animation.h), fed from memory.
+// skeleton reader (core/formats/collada_reader.h), the animation reader
+// (core/formats/collada_animation.h) and the geometry reader
+// (core/formats/collada_geometry.h), fed from memory.
 //
 // Any input may fail, but never crash or hang; an error names the file and
 // its line (or byte offset) lies within the input. Whatever reads must be a
@@ -14,6 +15,14 @@
 // every channel evaluates to finite values at and between its keys, and
 // when the skeleton reads too, poses sample (or fail with an error) at a
 // few frames.
+//
+// Every input also goes through ReadColladaGeometry, with the skeleton
+// when it reads and with an empty one: whatever reads must be consistent
+// (triangle indices within the vertices, one normal per vertex or none,
+// unit or zero normals, finite positions, rigid joints and skinned
+// influence joints within the skeleton, influence ranges that cover the
+// arrays, weights that sum to 1 or 0). An error names the file and a line
+// within the input, as above.
 //
 // The instancing limits are a tenth of the defaults: the reader is linear in
 // them, but 200'000 joints under the sanitizers take longer than the 10 s
@@ -29,6 +38,7 @@
 #include <cmath>
 
 #include "core/formats/collada_animation.h"
+#include "core/formats/collada_geometry.h"
 #include "core/formats/collada_reader.h"
 #include "core/skeleton/skeleton_builder.h"
 
@@ -148,6 +158,77 @@ void CheckPoses(const pb::ColladaSkeleton& s, const pb::ColladaAnimations& a,
   }
 }
 
+void CheckGeometry(const pb::ColladaGeometry& g, const pb::ColladaSkeleton& s) {
+  const auto joints = static_cast<int>(s.joints.size());
+  for (const pb::ColladaMesh& m : g.meshes) {
+    const size_t n = m.positions.size();
+    if (m.source_vertices.size() != n) std::abort();
+    if (!m.normals.empty() && m.normals.size() != n) std::abort();
+    if (m.triangles.size() % 3 != 0) std::abort();
+    for (uint32_t i : m.triangles) {
+      if (i >= n) std::abort();
+    }
+    for (const Eigen::Vector3d& p : m.positions) {
+      if (!p.allFinite()) std::abort();
+    }
+    for (const Eigen::Vector3d& v : m.normals) {
+      if (!v.isZero() && std::abs(v.norm() - 1.0) > 1e-9) std::abort();
+    }
+    int64_t triangles = 0;
+    for (const pb::ColladaPrimitiveGroup& gr : m.groups) {
+      if (gr.first_triangle != triangles || gr.triangle_count < 0) std::abort();
+      triangles += gr.triangle_count;
+    }
+    if (static_cast<size_t>(triangles) * 3 != m.triangles.size()) std::abort();
+    if (m.kind == pb::ColladaMeshKind::kRigid) {
+      if (m.joint < -1 || m.joint >= joints) std::abort();
+      continue;
+    }
+    if (m.influence_begin.size() != n + 1 || m.influence_begin.front() != 0) std::abort();
+    const size_t count = m.influence_joints.size();
+    if (m.influence_entries.size() != count || m.influence_weights.size() != count ||
+        m.influence_begin.back() != count) {
+      std::abort();
+    }
+    for (size_t v = 0; v < n; ++v) {
+      if (m.influence_begin[v] > m.influence_begin[v + 1]) std::abort();
+      double sum = 0.0;
+      for (uint32_t i = m.influence_begin[v]; i < m.influence_begin[v + 1]; ++i) {
+        sum += m.influence_weights[i];
+      }
+      // Normalised, unless the total was not positive (then as written).
+      if (std::isfinite(sum) && sum > 0.0 && std::abs(sum - 1.0) > 1e-9) {
+        bool written = false;
+        for (uint32_t i = m.influence_begin[v]; i < m.influence_begin[v + 1]; ++i) {
+          written = written || m.influence_weights[i] < 0.0;
+        }
+        if (!written) std::abort();
+      }
+    }
+    for (size_t i = 0; i < count; ++i) {
+      if (m.influence_joints[i] < -1 || m.influence_joints[i] >= joints) std::abort();
+      if (m.influence_entries[i] < -1 ||
+          m.influence_entries[i] >= static_cast<int>(m.inverse_bind_model.size())) {
+        std::abort();
+      }
+    }
+  }
+}
+
+void RunGeometry(std::string_view bytes, const pb::ColladaSkeleton& s) {
+  pb::ColladaGeometryOptions options;
+  options.max_scene_nodes = 20'000;
+  options.max_vertices = 1'000'000;
+  options.max_triangles = 2'000'000;
+  options.max_indices = 10'000'000;
+  auto g = pb::ReadColladaGeometry(bytes, "fuzz.dae", s, options);
+  if (!g) {
+    CheckError(g.error(), bytes);
+    return;
+  }
+  CheckGeometry(*g, s);
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -164,12 +245,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   } else {
     CheckAnimations(*animations);
   }
+  RunGeometry(bytes, pb::ColladaSkeleton{});
   auto scene = pb::ReadColladaSkeleton(bytes, "fuzz.dae", options);
   if (!scene) {
     CheckError(scene.error(), bytes);
     return 0;
   }
   CheckSkeleton(*scene);
+  RunGeometry(bytes, *scene);
   if (animations) CheckPoses(*scene, *animations, bytes);
   pb::ColladaReadOptions bind = options;
   bind.rest_pose = pb::ColladaRestPose::kBindPose;
