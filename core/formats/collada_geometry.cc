@@ -109,6 +109,7 @@ class GeometryReader {
     return lines_->LineOf(node);
   }
 
+  Result<int64_t> InputOffset(pugi::xml_node input) const;
   Result<void> CountIndices(size_t n, pugi::xml_node node);
   Result<std::vector<int64_t>> Indices(pugi::xml_node node, int64_t lowest);
   Result<const Source*> ReadSource(pugi::xml_node input, size_t min_width);
@@ -157,6 +158,26 @@ Result<void> GeometryReader::CountIndices(size_t n, pugi::xml_node node) {
                    node));
   }
   return {};
+}
+
+// The offset attribute of a primitive's or vertex_weights' <input>, which
+// COLLADA requires there.
+Result<int64_t> GeometryReader::InputOffset(pugi::xml_node input) const {
+  const std::string text(ax::TrimXmlSpace(Attr(input, "offset")));
+  if (text.empty()) {
+    return Fail(At(ErrorCode::kParse,
+                   "<input semantic=\"" + Attr(input, "semantic") +
+                       "\"> has no offset (a shared input needs one)",
+                   input));
+  }
+  double offset = 0.0;
+  if (!ParseNumber(text, &offset) || offset != std::floor(offset) || offset < 0 ||
+      offset >= 1e6) {
+    return Fail(At(ErrorCode::kParse,
+                   "<input offset=\"" + text + "\"> is not a whole number from 0 to 999999",
+                   input));
+  }
+  return static_cast<int64_t>(offset);
 }
 
 // Whole numbers of an index list, each in [lowest, 2^31).
@@ -345,15 +366,9 @@ Result<void> GeometryReader::ReadPrimitive(pugi::xml_node prim, LocalMesh* mesh)
   pugi::xml_node vertex_input, normal_input;
   for (pugi::xml_node in = prim.first_child(); in; in = in.next_sibling()) {
     if (!Is(in, "input")) continue;
-    const std::string offset_text(ax::TrimXmlSpace(Attr(in, "offset")));
-    double offset = 0.0;
-    if (!ParseNumber(offset_text, &offset) || offset != std::floor(offset) || offset < 0 ||
-        offset >= 1e6) {
-      return Fail(At(ErrorCode::kParse,
-                     "<input offset=\"" + offset_text + "\"> is not a whole number from 0",
-                     in));
-    }
-    const auto o = static_cast<int64_t>(offset);
+    auto offset = InputOffset(in);
+    if (!offset) return Fail(offset.error());
+    const int64_t o = *offset;
     stride = std::max(stride, o + 1);
     const std::string semantic = Attr(in, "semantic");
     if (semantic == "VERTEX" && !vertex_input) {
@@ -734,15 +749,9 @@ Result<void> GeometryReader::ReadWeights(pugi::xml_node skin, const LocalMesh& l
   const Source* weights = nullptr;
   for (pugi::xml_node in = vw.first_child(); in; in = in.next_sibling()) {
     if (!Is(in, "input")) continue;
-    const std::string offset_text(ax::TrimXmlSpace(Attr(in, "offset")));
-    double offset = 0.0;
-    if (!ParseNumber(offset_text, &offset) || offset != std::floor(offset) || offset < 0 ||
-        offset >= 1e6) {
-      return Fail(At(ErrorCode::kParse,
-                     "<input offset=\"" + offset_text + "\"> is not a whole number from 0",
-                     in));
-    }
-    const auto o = static_cast<int64_t>(offset);
+    auto offset = InputOffset(in);
+    if (!offset) return Fail(offset.error());
+    const int64_t o = *offset;
     stride = std::max(stride, o + 1);
     const std::string semantic = Attr(in, "semantic");
     if (semantic == "JOINT" && joint_offset < 0) {

@@ -397,6 +397,10 @@ TEST(ColladaGeometryTest, BadIndicesGiveLocatedErrors) {
   e = ReadError(doc("<triangles count=\"1\"><input semantic=\"VERTEX\" source=\"#q-pos\" "
                     "offset=\"0\"/><p>0 1 2</p></triangles>"));
   EXPECT_NE(e.message.find("names no <vertices>"), std::string::npos) << e.ToString();
+  // A primitive input without its offset.
+  e = ReadError(doc("<triangles count=\"1\"><input semantic=\"VERTEX\" source=\"#q-v\"/>"
+                    "<p>0 1 2</p></triangles>"));
+  EXPECT_NE(e.message.find("has no offset"), std::string::npos) << e.ToString();
 }
 
 TEST(ColladaGeometryTest, BadSourcesGiveErrors) {
