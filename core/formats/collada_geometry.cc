@@ -56,7 +56,8 @@ struct LocalMesh {
   std::vector<uint32_t> source_vertices;
   std::vector<uint32_t> triangles;
   std::vector<ColladaPrimitiveGroup> groups;
-  size_t vertex_entries = 0;  // the <vertices>' POSITION count
+  const void* vertices = nullptr;  // the <vertices> element
+  size_t vertex_entries = 0;       // its POSITION count
   // (vertex index, normal source, normal index) -> output vertex.
   struct Corner {
     uint32_t vertex = 0;
@@ -385,13 +386,15 @@ Result<void> GeometryReader::ReadPrimitive(pugi::xml_node prim, LocalMesh* mesh)
   }
   auto vertices = ReadVertices(vertex_input);
   if (!vertices) return Fail(vertices.error());
-  if (mesh->vertex_entries == 0) mesh->vertex_entries = vertices->positions->count;
-  if (vertices->positions->count != mesh->vertex_entries) {
+  // COLLADA gives a mesh one <vertices>; vertex indices (and skin
+  // weights) refer to it.
+  if (mesh->vertices == nullptr) {
+    mesh->vertices = vertices->node.internal_object();
+    mesh->vertex_entries = vertices->positions->count;
+  } else if (mesh->vertices != vertices->node.internal_object()) {
     return Fail(At(ErrorCode::kParse,
-                   "<" + kind + "> uses <vertices> with " +
-                       std::to_string(vertices->positions->count) +
-                       " positions; the mesh's first primitive used one with " +
-                       std::to_string(mesh->vertex_entries),
+                   "<" + kind + "> uses the <vertices> '" + Attr(vertices->node, "id") +
+                       "'; the mesh's first primitive used another one",
                    vertex_input));
   }
   const Source* normals = nullptr;
@@ -773,7 +776,9 @@ Result<void> GeometryReader::ReadWeights(pugi::xml_node skin, const LocalMesh& l
   if (!counts) return Fail(counts.error());
   auto v = Indices(vn, -1);
   if (!v) return Fail(v.error());
-  if (counts->size() != local.vertex_entries) {
+  // A mesh without primitives has no <vertices> in use (and no vertex to
+  // weigh): any vcount length is then fine.
+  if (local.vertices != nullptr && counts->size() != local.vertex_entries) {
     return Fail(At(ErrorCode::kParse,
                    "<vertex_weights><vcount> has " + std::to_string(counts->size()) +
                        " entries; the skinned mesh's <vertices> has " +
@@ -793,7 +798,7 @@ Result<void> GeometryReader::ReadWeights(pugi::xml_node skin, const LocalMesh& l
   }
   const auto s = static_cast<size_t>(stride);
   // Per <vertices> entry: its influences.
-  std::vector<uint32_t> begin(local.vertex_entries + 1, 0);
+  std::vector<uint32_t> begin(counts->size() + 1, 0);
   std::vector<int> entry_of;
   std::vector<double> weight_of;
   entry_of.reserve(static_cast<size_t>(sum));
