@@ -257,6 +257,46 @@ TEST(ColladaGeometryTest, RigidMeshesAttachToTheNearestJoint) {
   EXPECT_VEC3_NEAR(Vec3(0.5, 1, -0.5), b.positions[2], 1e-12);
 }
 
+TEST(ColladaGeometryTest, ANodeInstancedTwiceAttachesEachCopyToItsJoint) {
+  // Joint LJ (in library_nodes, holding the square) placed under A at
+  // x = 1 and under B at x = 5: two joints, two meshes, each on its own.
+  // All on one line, so lines cannot tell the copies apart.
+  std::string doc = Doc(
+      "<node id=\"A\" name=\"A\" type=\"JOINT\"><translate>1 0 0</translate>"
+      "<instance_node url=\"#LJ\"/></node>"
+      "<node id=\"B\" name=\"B\" type=\"JOINT\"><translate>5 0 0</translate>"
+      "<instance_node url=\"#LJ\"/></node>",
+      "<library_geometries>" +
+          Square("q", "<triangles count=\"2\">" + Inputs("q", 0, 1) +
+                          "<p>0 0 1 0 2 0  0 0 2 0 3 0</p></triangles>") +
+          "</library_geometries><library_nodes><node id=\"LJ\" name=\"LJ\" "
+          "type=\"JOINT\"><translate>0 1 0</translate><instance_geometry url=\"#q\"/>"
+          "</node></library_nodes>");
+  std::replace(doc.begin(), doc.end(), '\n', ' ');
+  const ColladaSkeleton skeleton = Skeleton(doc);
+  ASSERT_EQ(skeleton.joints.size(), 4u);  // A, LJ, B, LJ (renamed)
+  const ColladaGeometry geo = Read(doc, skeleton);
+  ASSERT_EQ(geo.meshes.size(), 2u);
+  EXPECT_EQ(geo.meshes[0].joint, 1);
+  EXPECT_EQ(geo.meshes[1].joint, 3);
+  EXPECT_VEC3_NEAR(Vec3(1, 1, 0), Vec3(geo.meshes[0].joint_frame.topRightCorner<3, 1>()), 0.0);
+  EXPECT_VEC3_NEAR(Vec3(5, 1, 0), Vec3(geo.meshes[1].joint_frame.topRightCorner<3, 1>()), 0.0);
+  // Positions relative to the joint are the square as written.
+  EXPECT_VEC3_NEAR(Vec3(1, 1, 0), geo.meshes[1].positions[2], 1e-15);
+  EXPECT_VEC3_NEAR(Vec3(6, 2, 0), Model(geo.meshes[1], 2), 1e-15);
+
+  // With only the skeleton under B, A's copy hangs from the model root.
+  ColladaReadOptions only_b;
+  only_b.root = "B";
+  auto b = ReadColladaSkeleton(doc, "test.dae", only_b);
+  ASSERT_TRUE(b.has_value()) << b.error().ToString();
+  const ColladaGeometry geo_b = Read(doc, *b);
+  ASSERT_EQ(geo_b.meshes.size(), 2u);
+  EXPECT_EQ(geo_b.meshes[0].joint, -1);
+  EXPECT_VEC3_NEAR(Vec3(2, 2, 0), geo_b.meshes[0].positions[2], 1e-15);
+  EXPECT_EQ(geo_b.meshes[1].joint, 1);
+}
+
 TEST(ColladaGeometryTest, WithoutSkeletonEverythingHangsFromTheRoot) {
   const ColladaGeometry geo = Read(RigidDoc());
   ASSERT_EQ(geo.meshes.size(), 2u);
