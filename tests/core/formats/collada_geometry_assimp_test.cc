@@ -236,8 +236,16 @@ const std::map<std::string, std::string>& AssimpCannot() {
       // The same scene as the 1.4 file (SOURCES.md): compared with assimp's
       // result for that one.
       {"collada-dom/1.5/Seymour.dae", "collada-dom/1.4/Seymour.dae"},
-      // assimp segfaults in its skin code (SOURCES.md).
-      {"cts/skin_4_influence_softimage75.dae", "none"},
+      // assimp segfaults (SOURCES.md). valgrind shows why: an invalid
+      // free() and invalid reads inside its importer on this file. Under
+      // AddressSanitizer's allocator (the PB_SANITIZE build) it survives
+      // and returns a skin that is 6 m off ours, built from that corrupt
+      // memory, so an answer from it is never compared. Checked instead in
+      // collada_geometry_test: bind-pose skinning gives back the bind shape,
+      // 4 influences per vertex. (Rotating and translating
+      // bind_shape_matrix values, which this file has, are compared on
+      // skin_joints_maya85_zup and box_nested_animation.)
+      {"cts/skin_4_influence_softimage75.dae", "assimp corrupts memory"},
       // Two skeletons: joint1..joint6 with ids (no sids) bend by +20
       // degrees per joint, joint7.. with sids joint1..joint6 (no ids) bend
       // by -20: mirror images in x. The skin's Name_array holds
@@ -330,6 +338,11 @@ TEST(ColladaGeometryAssimpTest, TrianglesAndBoxesAgreeWithAssimp) {
       std::printf("[ assimp   ] %-44s assimp binds the other skeleton; vs assimp mirrored:\n",
                   f.c_str());
       ExpectAgrees(f + " (mirrored)", *ours, skeleton, mirrored);
+      continue;
+    }
+    if (cannot != AssimpCannot().end() && cannot->second == "assimp corrupts memory") {
+      std::printf("[ assimp   ] %-44s assimp corrupts memory on it (%s); not compared\n",
+                  f.c_str(), theirs.ok ? "survived this time" : theirs.failure.c_str());
       continue;
     }
     if (cannot != AssimpCannot().end() && cannot->second == "assimp has no mesh") {
