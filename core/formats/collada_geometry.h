@@ -22,9 +22,10 @@
 // surface), each with a note. <convex_mesh>, <spline>, <brep> (1.5) are
 // skipped with a note.
 //
-// Vertices: one output vertex per distinct (position index, normal index)
-// pair of a mesh, in order of first use; ColladaMesh::source_vertices says
-// which <vertices> entry each came from (skin weights are per entry).
+// Vertices: one output vertex per distinct (position index, normal source,
+// normal index) of a mesh, in order of first use; ColladaMesh::
+// source_vertices says which <vertices> entry each came from (skin weights
+// are per entry). A mesh's primitives must share its one <vertices>.
 //
 // Placement: every <instance_geometry url="#geometry"> reached in the visual
 // scene (the one ReadColladaSkeleton reads, through <instance_node>s too,
