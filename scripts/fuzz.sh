@@ -42,7 +42,7 @@ seed puppet_decoder_fuzz
 seed mapping_file_fuzz examples/*.map
 seed anvil_annotation_fuzz examples/*.anvil "$shared"/anvil/*/*.anvil
 seed anvil_spec_fuzz examples/*.xml "$shared"/anvil/*/*.xml
-seed collada_reader_fuzz examples/*.dae "$shared"/collada/*.dae "$shared"/collada/*/*.dae "$shared"/collada/*/*/*.dae
+seed collada_reader_fuzz examples/*.dae tests/fuzz/seeds/*.dae "$shared"/collada/*.dae "$shared"/collada/*/*.dae "$shared"/collada/*/*/*.dae
 seed calibration_file_fuzz examples/*.cal
 seed evemu_fuzz "$shared"/recordings/evemu/*.e* "$shared"/recordings/evemu/*.desc
 seed libinput_recording_fuzz examples/*.yml
