@@ -1,12 +1,15 @@
 #include "cli/cli.h"
 
+#include <cctype>
 #include <chrono>
 #include <map>
+#include <optional>
 #include <ostream>
 #include <set>
 #include <sstream>
 
 #include "cli/common.h"
+#include "core/formats/collada_geometry.h"
 #include "core/kinematics/forward_kinematics.h"
 #include "core/skeleton/default_humanoid.h"
 #include "devices/evdev_touch_device.h"
@@ -47,7 +50,9 @@ constexpr const char* kSkeletonHelp = R"(usage: posebridge skeleton default|FILE
 
 Prints the joints (name, parent, rest local transform, rest model position)
 and the kinematic chains of a skeleton. Lengths in metres, rotations as
-w,x,y,z quaternions, Y up.
+w,x,y,z quaternions, Y up. For a .dae file also the meshes it places
+(rigid on a joint or skinned; docs/formats/collada-geometry.md) with their
+vertex and triangle counts.
 )";
 
 constexpr const char* kDevicesHelp = R"(usage: posebridge devices [--json] [--tuio[=URI] [--listen S]]
@@ -89,6 +94,20 @@ int CmdSkeleton(const std::vector<std::string>& argv, std::ostream& out, std::os
   const pb::Skeleton& s = *skel;
   std::vector<Transform> models(static_cast<size_t>(s.num_joints()));
   (void)LocalToModel(s, Pose::Rest(s), models);
+  // The meshes of a .dae (a .zae is not unzipped a second time here).
+  std::string lower = name;
+  for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const bool dae = lower.size() > 4 && lower.compare(lower.size() - 4, 4, ".dae") == 0;
+  std::optional<Result<ColladaGeometry>> geometry;
+  if (dae) geometry = LoadColladaGeometry(name);
+  int64_t rigid = 0, skinned = 0, vertices = 0, triangles = 0;
+  if (geometry && *geometry) {
+    for (const ColladaMesh& m : (*geometry)->meshes) {
+      ++(m.kind == ColladaMeshKind::kRigid ? rigid : skinned);
+      vertices += static_cast<int64_t>(m.positions.size());
+      triangles += static_cast<int64_t>(m.triangles.size() / 3);
+    }
+  }
   if (args->Has("--json")) {
     Json j;
     j["name"] = name;
@@ -115,6 +134,16 @@ int CmdSkeleton(const std::vector<std::string>& argv, std::ostream& out, std::os
       chains.push_back({{"name", c.name}, {"joints", std::move(names)}});
     }
     j["chains"] = std::move(chains);
+    if (geometry && *geometry) {
+      j["meshes"] = {{"count", rigid + skinned},
+                     {"rigid", rigid},
+                     {"skinned", skinned},
+                     {"vertices", vertices},
+                     {"triangles", triangles}};
+    } else if (geometry) {
+      j["meshes"] = nullptr;
+      j["meshes_error"] = geometry->error().ToString();
+    }
     out << j.dump(2) << '\n';
     return kExitOk;
   }
@@ -131,6 +160,12 @@ int CmdSkeleton(const std::vector<std::string>& argv, std::ostream& out, std::os
     out << "  chain " << c.name << ":";
     for (int jt : c.joints) out << ' ' << s.name(jt);
     out << '\n';
+  }
+  if (geometry && *geometry) {
+    out << "meshes: " << rigid + skinned << " (" << rigid << " rigid, " << skinned
+        << " skinned), " << vertices << " vertices, " << triangles << " triangles\n";
+  } else if (geometry) {
+    out << "meshes: not read: " << geometry->error().ToString() << '\n';
   }
   return kExitOk;
 }

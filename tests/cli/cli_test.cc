@@ -332,6 +332,25 @@ TEST(CliSkeleton, PrintsTheDefaultHumanoidAsJson) {
   EXPECT_EQ(j["chains"][0]["joints"].size(), 3u);
 }
 
+TEST(CliSkeleton, CountsTheMeshesOfADaeFile) {
+  PB_REQUIRE_SHARED_DATA("collada/collada-dom/1.4/Seymour.dae");
+  const std::string seymour = testing::SharedDataPath("collada/collada-dom/1.4/Seymour.dae");
+  RunResult r = RunCli({"skeleton", seymour});
+  ASSERT_EQ(r.code, 0) << r.err;
+  // One skinned mesh, 4881 triangles (collada_geometry_test, and assimp).
+  EXPECT_NE(r.out.find("meshes: 1 (0 rigid, 1 skinned), 3159 vertices, 4881 triangles"),
+            std::string::npos)
+      << r.out;
+  r = RunCli({"skeleton", seymour, "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["meshes"]["skinned"], 1);
+  EXPECT_EQ(j["meshes"]["triangles"], 4881);
+  // The default humanoid has no file, so no meshes entry.
+  EXPECT_FALSE(nlohmann::json::parse(RunCli({"skeleton", "default", "--json"}).out)
+                   .contains("meshes"));
+}
+
 TEST(CliDevices, ListsTheSimulators) {
   const RunResult r = RunCli({"devices", "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
