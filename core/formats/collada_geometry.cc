@@ -146,7 +146,8 @@ class GeometryReader {
   int64_t indices_ = 0;
   int64_t vertices_ = 0;
   int64_t triangles_ = 0;
-  // Notes said once per geometry (skipped primitives, holes, ...).
+  int64_t groups_ = 0;
+  // <ph> elements skipped so far (a note per geometry tells the count).
   int64_t holes_ = 0;
 };
 
@@ -651,6 +652,19 @@ Result<const LocalMesh*> GeometryReader::ReadGeometry(pugi::xml_node geometry) {
 Result<void> GeometryReader::Emit(const LocalMesh& local, pugi::xml_node instance,
                                   pugi::xml_node node, const Mat4& transform,
                                   ColladaMesh mesh) {
+  if (static_cast<int64_t>(out_.meshes.size()) >= options_.max_meshes) {
+    return Fail(At(ErrorCode::kUnsupported,
+                   "the scene places more than " + std::to_string(options_.max_meshes) +
+                       " meshes",
+                   instance));
+  }
+  groups_ += static_cast<int64_t>(local.groups.size());
+  if (groups_ > options_.max_groups) {
+    return Fail(At(ErrorCode::kUnsupported,
+                   "the placed meshes have more than " + std::to_string(options_.max_groups) +
+                       " primitive groups in all",
+                   instance));
+  }
   vertices_ += static_cast<int64_t>(local.positions.size());
   if (vertices_ > options_.max_vertices) {
     return Fail(At(ErrorCode::kUnsupported,
@@ -691,13 +705,17 @@ Result<void> GeometryReader::Emit(const LocalMesh& local, pugi::xml_node instanc
   mesh.source_vertices = local.source_vertices;
   mesh.triangles = local.triangles;
   mesh.groups = local.groups;
-  // Material symbols -> targets of this instance.
+  // Material symbols -> targets of this instance (the first binding of a
+  // symbol wins).
   const pugi::xml_node common = Child(Child(instance, "bind_material"), "technique_common");
-  for (ColladaPrimitiveGroup& g : mesh.groups) {
-    for (pugi::xml_node im = common.first_child(); im; im = im.next_sibling()) {
-      if (Is(im, "instance_material") && Attr(im, "symbol") == g.material) {
-        g.material_target = Attr(im, "target");
-        break;
+  std::unordered_map<std::string, std::string> targets;
+  for (pugi::xml_node im = common.first_child(); im; im = im.next_sibling()) {
+    if (Is(im, "instance_material")) targets.emplace(Attr(im, "symbol"), Attr(im, "target"));
+  }
+  if (!targets.empty()) {
+    for (ColladaPrimitiveGroup& g : mesh.groups) {
+      if (const auto it = targets.find(g.material); it != targets.end()) {
+        g.material_target = it->second;
       }
     }
   }

@@ -88,13 +88,15 @@
 namespace pb {
 
 struct ColladaGeometryOptions {
-  // Limits against hostile input: output vertices and triangles summed
-  // over all placed meshes, index numbers read (<p>, <vcount>, <v>,
-  // summed over every geometry and skin read), node nesting and scene
-  // nodes after instancing (as ColladaReadOptions). Over one:
-  // kUnsupported.
+  // Limits against hostile input: placed meshes; output vertices,
+  // triangles and primitive groups summed over all placed meshes; index
+  // numbers read (<p>, <vcount>, <v>, summed over every geometry and skin
+  // read); node nesting and scene nodes after instancing (as
+  // ColladaReadOptions). Over one: kUnsupported.
+  int64_t max_meshes = 100'000;
   int64_t max_vertices = 10'000'000;
   int64_t max_triangles = 20'000'000;
+  int64_t max_groups = 1'000'000;
   int64_t max_indices = 100'000'000;
   int max_depth = 256;
   int max_scene_nodes = 200'000;

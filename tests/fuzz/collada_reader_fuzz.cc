@@ -221,6 +221,8 @@ void RunGeometry(std::string_view bytes, const pb::ColladaSkeleton& s) {
   options.max_vertices = 1'000'000;
   options.max_triangles = 2'000'000;
   options.max_indices = 10'000'000;
+  options.max_meshes = 10'000;
+  options.max_groups = 100'000;
   auto g = pb::ReadColladaGeometry(bytes, "fuzz.dae", s, options);
   if (!g) {
     CheckError(g.error(), bytes);

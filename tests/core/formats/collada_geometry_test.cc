@@ -473,6 +473,12 @@ TEST(ColladaGeometryTest, LimitsAreUnsupported) {
   options = {};
   options.max_triangles = 3;
   EXPECT_EQ(ReadError(doc, {}, options).code, ErrorCode::kUnsupported);
+  options = {};
+  options.max_meshes = 1;
+  EXPECT_EQ(ReadError(doc, {}, options).code, ErrorCode::kUnsupported);
+  options = {};
+  options.max_groups = 1;  // one group, placed twice
+  EXPECT_EQ(ReadError(doc, {}, options).code, ErrorCode::kUnsupported);
 }
 
 TEST(ColladaGeometryTest, DegeneratePolygonsAndNoMeshAreNotes) {
