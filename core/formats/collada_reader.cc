@@ -65,7 +65,6 @@ class Reader {
   pugi::xml_node ById(std::string_view url) const;
   Result<std::vector<double>> Numbers(pugi::xml_node node,
                                       size_t expected) const;
-  Result<Mat4> ElementMatrix(pugi::xml_node element) const;
   Result<Mat4> NodeLocal(pugi::xml_node node) const;
   Result<void> Walk(pugi::xml_node node, int parent, const Mat4& parent_world,
                     int depth);
@@ -144,19 +143,8 @@ Result<std::vector<double>> Reader::Numbers(pugi::xml_node node,
   return ElementNumbers(node, expected, file_, utf8_);
 }
 
-Result<Mat4> Reader::ElementMatrix(pugi::xml_node e) const {
-  return ElementTransform(e, file_, utf8_);
-}
-
 Result<Mat4> Reader::NodeLocal(pugi::xml_node node) const {
-  Mat4 local = Mat4::Identity();
-  for (pugi::xml_node c = node.first_child(); c; c = c.next_sibling()) {
-    if (!IsTransformElement(c)) continue;
-    auto m = ElementMatrix(c);
-    if (!m) return Fail(m.error());
-    local = local * *m;
-  }
-  return local;
+  return NodeLocalMatrix(node, file_, utf8_);
 }
 
 Result<void> Reader::Walk(pugi::xml_node node, int parent,
@@ -512,6 +500,7 @@ Result<void> Reader::BuildJoints(pugi::xml_node root, pugi::xml_node scene) {
     Candidate c;
     c.scene = scene_of[j];
     ColladaJoint& joint = c.joint;
+    joint.scene_node = scene_of[j];
     joint.id = Attr(sn.node, "id");
     joint.sid = Attr(sn.node, "sid");
     joint.collada_name = Attr(sn.node, "name");

@@ -277,6 +277,18 @@ Result<Mat4> ElementTransform(pugi::xml_node e, const std::string& file, std::st
   return *m;
 }
 
+Result<Mat4> NodeLocalMatrix(pugi::xml_node node, const std::string& file,
+                             std::string_view utf8) {
+  Mat4 local = Mat4::Identity();
+  for (pugi::xml_node c = node.first_child(); c; c = c.next_sibling()) {
+    if (!IsTransformElement(c)) continue;
+    auto m = ElementTransform(c, file, utf8);
+    if (!m) return Fail(m.error());
+    local = local * *m;
+  }
+  return local;
+}
+
 Result<void> LoadDocument(std::string_view bytes, const std::string& file,
                           pugi::xml_document* doc, std::string* storage,
                           std::string_view* utf8) {
