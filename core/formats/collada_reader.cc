@@ -757,36 +757,49 @@ Result<ColladaSkeleton> Reader::Run(std::string_view bytes) {
 // joints (same names, parents and places, as posebridge's 1.5 export
 // writes), the skeleton takes the model's limits and chains.
 void Reader::AdoptKinematics(pugi::xml_node root) {
+  const std::string how =
+      " (the library reads them with ColladaReadOptions::source = kKinematicsModels)";
+  if (options_.rest_pose == ColladaRestPose::kBindPose) {
+    Note("the document also has kinematics models; their limits are relative to the visual "
+         "scene's rest, so they are not applied to the bind pose" + how);
+    return;
+  }
   ColladaSkeleton model;
   model.unit_m = out_.unit_m;
   model.document_to_model = out_.document_to_model;
   ColladaReadOptions options = options_;
   options.root.clear();
   std::string differs;
+  std::unordered_map<std::string, size_t> by_name;  // model joint index by name
   if (auto r = ReadKinematicsSkeleton(root, ids_, file_, utf8_, options, &model); !r) {
     differs = "they do not read: " + r.error().message;
-  } else if (model.joints.size() != out_.joints.size()) {
-    differs = "they have " + std::to_string(model.joints.size()) + " joints, the scene " +
-              std::to_string(out_.joints.size());
   } else {
-    for (size_t j = 0; j < model.joints.size() && differs.empty(); ++j) {
-      const ColladaJoint& a = out_.joints[j];
-      const ColladaJoint& b = model.joints[j];
-      const auto parent_name = [](const ColladaSkeleton& s, int p) {
-        return p < 0 ? std::string() : s.joints[static_cast<size_t>(p)].name;
-      };
-      if (a.name != b.name || parent_name(out_, a.parent) != parent_name(model, b.parent)) {
-        differs = "joint " + std::to_string(j + 1) + " is \"" + b.name + "\" there, \"" +
-                  a.name + "\" in the scene";
-      } else if ((a.model_matrix - b.model_matrix).cwiseAbs().maxCoeff() > 1e-6) {
-        differs = "joint \"" + a.name + "\" is elsewhere there";
-      }
+    for (size_t j = 0; j < model.joints.size(); ++j) by_name.emplace(model.joints[j].name, j);
+    if (options_.root.empty() && model.joints.size() != out_.joints.size()) {
+      differs = "the models have " + std::to_string(model.joints.size()) +
+                " joints, the visual scene " + std::to_string(out_.joints.size());
+    }
+  }
+  const auto parent_name = [](const ColladaSkeleton& s, int p) {
+    return p < 0 ? std::string() : s.joints[static_cast<size_t>(p)].name;
+  };
+  for (size_t j = 0; j < out_.joints.size() && differs.empty(); ++j) {
+    const ColladaJoint& a = out_.joints[j];
+    const auto found = by_name.find(a.name);
+    if (found == by_name.end()) {
+      differs = "they have no joint \"" + a.name + "\"";
+      continue;
+    }
+    const ColladaJoint& b = model.joints[found->second];
+    if (parent_name(out_, a.parent) != parent_name(model, b.parent)) {
+      differs = "joint \"" + a.name + "\" has another parent in the models";
+    } else if ((a.model_matrix - b.model_matrix).cwiseAbs().maxCoeff() > 1e-6) {
+      differs = "joint \"" + a.name + "\" is elsewhere in the models";
     }
   }
   if (!differs.empty()) {
     Note("the document also has kinematics models, which do not mirror the visual scene's "
-         "joints (" + differs + "); their limits and chains are not applied "
-         "(ColladaSkeletonSource::kKinematicsModels reads the models)");
+         "joints (" + differs + "); their limits and chains are not applied" + how);
     return;
   }
   std::unordered_map<std::string, const RawJoint*> limits;
@@ -800,8 +813,25 @@ void Reader::AdoptKinematics(pugi::xml_node root) {
     for (RawJoint& c : j.children) self(self, c);
   };
   for (RawJoint& r : out_.skeleton.roots) apply(apply, r);
-  out_.skeleton.chains = std::move(model.skeleton.chains);
-  out_.kinematic_axes = std::move(model.kinematic_axes);
+  // Chains of the joints read (ColladaReadOptions::root may leave some out).
+  std::unordered_set<std::string> names;
+  for (const ColladaJoint& j : out_.joints) names.insert(j.name);
+  for (RawChain& c : model.skeleton.chains) {
+    if (names.count(c.root) != 0 && names.count(c.tip) != 0) {
+      out_.skeleton.chains.push_back(std::move(c));
+    }
+  }
+  std::unordered_map<std::string, int> visual_index;
+  for (size_t j = 0; j < out_.joints.size(); ++j) {
+    visual_index.emplace(out_.joints[j].name, static_cast<int>(j));
+  }
+  for (ColladaKinematicAxis& axis : model.kinematic_axes) {
+    const auto it = visual_index.find(model.joints[static_cast<size_t>(axis.joint)].name);
+    if (it == visual_index.end()) continue;
+    axis.joint = it->second;
+    out_.kinematic_axes.push_back(std::move(axis));
+  }
+  out_.notes.insert(out_.notes.end(), model.notes.begin(), model.notes.end());
   Note("joint limits and chains come from the kinematics model, which mirrors the visual "
        "scene's joints");
 }

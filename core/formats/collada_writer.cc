@@ -320,6 +320,15 @@ Result<std::string> AppendKinematics(pugi::xml_node root, const Skeleton& skelet
     }
   }
   const std::string model_id = ids.Take("posebridge-kinematics");
+  // One sid scope for the model's joints and links, kept apart ("_link")
+  // because tools resolve a SIDREF breadth-first through both; Sid() may
+  // map two ids onto one sid, so every sid is allocated.
+  IdAllocator sids;
+  std::vector<std::string> joint_sid(n), link_sid(n);
+  for (size_t j = 0; j < n; ++j) {
+    if (parents[j] != Skeleton::kNoParent) joint_sid[j] = sids.Take(Sid(joint_ids[j]));
+  }
+  for (size_t j = 0; j < n; ++j) link_sid[j] = sids.Take(Sid(joint_ids[j]) + "_link");
   pugi::xml_node joints = Child(root, "library_joints");
   pugi::xml_node model = Child(Child(root, "library_kinematics_models"), "kinematics_model");
   model.append_attribute("id") = model_id.c_str();
@@ -331,7 +340,7 @@ Result<std::string> AppendKinematics(pugi::xml_node root, const Skeleton& skelet
     AppendJoint(joints, joint_id, joint_ids[j], skeleton.limits()[j]);
     pugi::xml_node instance = Child(common, "instance_joint");
     instance.append_attribute("url") = ("#" + joint_id).c_str();
-    instance.append_attribute("sid") = Sid(joint_ids[j]).c_str();
+    instance.append_attribute("sid") = joint_sid[j].c_str();
     instance.append_attribute("name") = joint_ids[j].c_str();
   }
   if (!joints.first_child()) root.remove_child(joints);  // joint+: none for lone roots
@@ -345,11 +354,11 @@ Result<std::string> AppendKinematics(pugi::xml_node root, const Skeleton& skelet
       AppendRigid(link, rest[j]);
     } else {
       pugi::xml_node attachment = Child(links[static_cast<size_t>(p)], "attachment_full");
-      attachment.append_attribute("joint") = (model_id + "/" + Sid(joint_ids[j])).c_str();
+      attachment.append_attribute("joint") = (model_id + "/" + joint_sid[j]).c_str();
       AppendRigid(attachment, rest[j]);
       link = Child(attachment, "link");
     }
-    link.append_attribute("sid") = Sid(joint_ids[j]).c_str();
+    link.append_attribute("sid") = link_sid[j].c_str();
     link.append_attribute("name") = joint_ids[j].c_str();
     links[j] = link;
   }
@@ -367,10 +376,10 @@ Result<std::string> AppendKinematics(pugi::xml_node root, const Skeleton& skelet
     pugi::xml_node technique = Child(kinematics, "technique_common");
     const auto above = static_cast<size_t>(parents[static_cast<size_t>(chain.joints.front())]);
     Child(technique, "frame_origin").append_attribute("link") =
-        (model_id + "/" + Sid(joint_ids[above])).c_str();
+        (model_id + "/" + link_sid[above]).c_str();
     pugi::xml_node tip = Child(technique, "frame_tip");
     tip.append_attribute("link") =
-        (model_id + "/" + Sid(joint_ids[static_cast<size_t>(chain.joints.back())])).c_str();
+        (model_id + "/" + link_sid[static_cast<size_t>(chain.joints.back())]).c_str();
     const Vec3& e = chain.effector_offset_m;
     SetText(Child(tip, "translate"), Numbers({e.x(), e.y(), e.z()}));
   }

@@ -36,6 +36,7 @@
 #include <string>
 #include <string_view>
 #include <unordered_set>
+#include <vector>
 
 #include <cmath>
 
@@ -87,11 +88,30 @@ void CheckSkeleton(const pb::ColladaSkeleton& s) {
       if (j < -1 || j >= static_cast<int>(n)) std::abort();
     }
   }
+  // Limits a solver can use: ranges in order, within a turn.
+  std::vector<const pb::RawJoint*> stack;
+  for (const pb::RawJoint& r : s.skeleton.roots) stack.push_back(&r);
+  while (!stack.empty()) {
+    const pb::RawJoint* j = stack.back();
+    stack.pop_back();
+    const pb::JointLimit& l = j->limit;
+    if (l.type == pb::JointType::kHinge &&
+        !(l.min_rad <= l.max_rad && l.min_rad >= -4.0 && l.max_rad <= 4.0)) {
+      std::abort();
+    }
+    if (l.type == pb::JointType::kBall &&
+        !(l.twist_min_rad <= l.twist_max_rad && l.swing_a_neg_rad >= 0 && l.swing_a_pos_rad >= 0 &&
+          l.swing_b_neg_rad >= 0 && l.swing_b_pos_rad >= 0)) {
+      std::abort();
+    }
+    for (const pb::RawJoint& c : j->children) stack.push_back(&c);
+  }
   for (const pb::ColladaKinematicAxis& axis : s.kinematic_axes) {
     if (axis.joint < 0 || static_cast<size_t>(axis.joint) >= n) std::abort();
     if (!(std::abs(axis.axis.norm() - 1.0) < 1e-9)) std::abort();
   }
-  // Chains (from kinematics models) must name joints on one branch.
+  // Chains (from kinematics models) must name joints on one branch, which
+  // BuildSkeleton checks.
   auto built = pb::BuildSkeleton(s.skeleton);
   if (!built || static_cast<size_t>(built->num_joints()) != n) std::abort();
   for (size_t j = 0; j < n; ++j) {
@@ -255,6 +275,18 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     CheckAnimations(*animations);
   }
   RunGeometry(bytes, pb::ColladaSkeleton{});
+  // The kinematics models on their own, whatever the visual scene holds.
+  // Without a model the read fails at once, after a parse that costs.
+  if (bytes.find("kinematics_model") != std::string_view::npos) {
+    pb::ColladaReadOptions kinematics = options;
+    kinematics.source = pb::ColladaSkeletonSource::kKinematicsModels;
+    auto model = pb::ReadColladaSkeleton(bytes, "fuzz.dae", kinematics);
+    if (!model) {
+      CheckError(model.error(), bytes);
+    } else {
+      CheckSkeleton(*model);
+    }
+  }
   auto scene = pb::ReadColladaSkeleton(bytes, "fuzz.dae", options);
   if (!scene) {
     CheckError(scene.error(), bytes);
@@ -271,15 +303,5 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     return 0;
   }
   CheckSkeleton(*bound);
-  // Without a model the read fails at once, after a parse that costs.
-  if (bytes.find("kinematics_model") == std::string_view::npos) return 0;
-  pb::ColladaReadOptions kinematics = options;
-  kinematics.source = pb::ColladaSkeletonSource::kKinematicsModels;
-  auto model = pb::ReadColladaSkeleton(bytes, "fuzz.dae", kinematics);
-  if (!model) {
-    CheckError(model.error(), bytes);
-    return 0;
-  }
-  CheckSkeleton(*model);
   return 0;
 }

@@ -1,6 +1,7 @@
 #include "core/formats/internal/collada_kinematics.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -19,6 +20,9 @@ constexpr double kDegree = kPi / 180.0;
 // Articulated systems may wrap articulated systems (<motion>); at most this
 // many levels are followed.
 constexpr int kMaxSystemChain = 16;
+// Larger <limits> bounds are no joint's (a million degrees is 2778 turns);
+// they are refused rather than wrapped with lost precision.
+constexpr double kMaxBound = 1e6;
 // How far from orthonormal a link's transforms may be and still be rigid.
 constexpr double kRigidTolerance = 1e-6;
 
@@ -70,7 +74,9 @@ class KinematicsReader {
   Result<std::vector<pugi::xml_node>> Models();
   Result<void> AddModelsOf(pugi::xml_node system, pugi::xml_node from, int depth,
                            std::vector<pugi::xml_node>* models);
-  Result<void> ReadModel(pugi::xml_node model);
+  // Reads every root link of `model`, or only those whose sid or name is
+  // `only_link` when it is not empty.
+  Result<void> ReadModel(pugi::xml_node model, const std::string& only_link);
   Result<Mat4> RigidTransforms(pugi::xml_node parent) const;
   Result<void> VisitLink(pugi::xml_node link, int frame_joint, int depth);
   Result<void> Attach(pugi::xml_node attachment, size_t link);
@@ -90,6 +96,12 @@ class KinematicsReader {
   const ColladaReadOptions& options_;
   ColladaSkeleton* out_;
 
+  // Articulated systems expanded by AddModelsOf.
+  std::unordered_set<const void*> systems_seen_;
+  std::vector<const void*> system_path_;  // the systems being expanded
+  // Axes read so far (counted against max_scene_nodes with the joints).
+  int64_t axes_ = 0;
+
   // The model being read.
   std::string model_id_, model_name_;
   std::unordered_map<std::string, ModelJoint> model_joints_;
@@ -99,6 +111,10 @@ class KinematicsReader {
   std::vector<KLink> links_;
   // Link indices by sid, built on first use (after every model is read).
   std::unordered_map<std::string, std::vector<size_t>> links_by_sid_;
+  bool links_indexed_ = false;
+  // Some articulated system writes a chain (frame_origin and frame_tip),
+  // so none is made up from the leaves even when every one fails.
+  bool frames_written_ = false;
   // Chains with their root and tip as joint indices (names come last).
   struct KChain {
     RawChain chain;
@@ -171,8 +187,9 @@ Result<std::vector<pugi::xml_node>> KinematicsReader::Models() {
   // An instance may come twice (a kinematics and a motion system over one
   // model); read each model once.
   std::vector<pugi::xml_node> unique;
+  std::unordered_set<const void*> seen;
   for (pugi::xml_node m : models) {
-    if (std::find(unique.begin(), unique.end(), m) == unique.end()) unique.push_back(m);
+    if (seen.insert(m.internal_object()).second) unique.push_back(m);
   }
   return unique;
 }
@@ -191,6 +208,16 @@ Result<void> KinematicsReader::AddModelsOf(pugi::xml_node system, pugi::xml_node
                        std::to_string(kMaxSystemChain) + " levels deep (a cycle?)",
                    from));
   }
+  if (std::find(system_path_.begin(), system_path_.end(), system.internal_object()) !=
+      system_path_.end()) {
+    return Fail(At(ErrorCode::kParse,
+                   "<instance_articulated_system url=\"" + Attr(from, "url") +
+                       "\"> instances a system that contains it (a cycle)",
+                   from));
+  }
+  // A system instanced along several paths is expanded once.
+  if (!systems_seen_.insert(system.internal_object()).second) return {};
+  system_path_.push_back(system.internal_object());
   for (pugi::xml_node c = Child(system, "kinematics").first_child(); c; c = c.next_sibling()) {
     if (!Is(c, "instance_kinematics_model")) continue;
     const std::string u = Attr(c, "url");
@@ -206,6 +233,7 @@ Result<void> KinematicsReader::AddModelsOf(pugi::xml_node system, pugi::xml_node
     auto r = AddModelsOf(ByUrl(ids_, Attr(c, "url")), c, depth + 1, models);
     if (!r) return r;
   }
+  system_path_.pop_back();
   return {};
 }
 
@@ -246,7 +274,7 @@ Result<int> KinematicsReader::AddJoint(KJoint joint) {
   return static_cast<int>(joints_.size() - 1);
 }
 
-Result<void> KinematicsReader::ReadModel(pugi::xml_node model) {
+Result<void> KinematicsReader::ReadModel(pugi::xml_node model, const std::string& only_link) {
   model_id_ = Attr(model, "id");
   model_name_ = Attr(model, "name");
   model_joints_.clear();
@@ -281,10 +309,13 @@ Result<void> KinematicsReader::ReadModel(pugi::xml_node model) {
   for (pugi::xml_node c = technique.first_child(); c; c = c.next_sibling()) {
     if (!Is(c, "link")) continue;
     any_link = true;
+    if (!only_link.empty() && Attr(c, "sid") != only_link && Attr(c, "name") != only_link) {
+      continue;
+    }
     auto r = VisitLink(c, -1, 1);
     if (!r) return r;
   }
-  if (!any_link) {
+  if (!any_link && only_link.empty()) {
     Note("kinematics model '" + model_id_ + "' has no <link>; skipped");
   }
   return {};
@@ -303,7 +334,8 @@ Result<void> KinematicsReader::VisitLink(pugi::xml_node link, int frame_joint, i
     root.base_name = !root.collada_name.empty() ? root.collada_name
                      : !root.sid.empty()        ? root.sid
                      : !model_name_.empty()     ? model_name_
-                                                : model_id_;
+                     : !model_id_.empty()       ? model_id_
+                                                : "link" + std::to_string(links_.size());
     root.world = *transforms;
     root.element = link;
     root.depth = depth;
@@ -345,6 +377,12 @@ Result<JointLimit> KinematicsReader::RevoluteLimit(pugi::xml_node axis_element, 
     }
     auto v = ElementNumbers(bound, 1, file_, utf8_);
     if (!v) return Fail(v.error());
+    if (std::abs(v->front()) > kMaxBound) {
+      return Fail(At(ErrorCode::kParse,
+                     "joint \"" + joint_name + "\": <" + which + "> " + Degrees(v->front() * kDegree) +
+                         " lies beyond +-1e6 (degrees or units)",
+                     bound));
+    }
     (which[1] == 'i' ? record->min : record->max) = v->front();
   }
   if (record->type == ColladaAxisType::kPrismatic) return JointLimit::Hinge(axis, 0.0, 0.0);
@@ -371,6 +409,7 @@ Result<JointLimit> KinematicsReader::RevoluteLimit(pugi::xml_node axis_element, 
          Degrees(*record->max * kDegree) + " degrees is kept as " + Degrees(lo) + ".." +
          Degrees(hi) + ": posebridge hinge limits lie within 180 degrees of the rest");
   }
+  assert(lo <= hi);
   return JointLimit::Hinge(axis, lo, hi);
 }
 
@@ -397,6 +436,15 @@ Result<JointLimit> KinematicsReader::ReadPosebridgeLimit(pugi::xml_node limit) c
   if (!(twist.norm() > 1e-12) || !(a.cross(twist).norm() > 1e-12 * a.norm() * twist.norm())) {
     return Fail(At(ErrorCode::kParse,
                    "<ball_limit>: the axes must be non-zero and not parallel", limit));
+  }
+  const bool ranges_ok = v[6] >= 0 && v[7] >= 0 && v[8] >= 0 && v[9] >= 0 && v[6] <= kPi &&
+                         v[7] <= kPi && v[8] <= kPi && v[9] <= kPi && v[10] <= v[11] &&
+                         v[10] >= -kPi && v[11] <= kPi;
+  if (!ranges_ok) {
+    return Fail(At(ErrorCode::kParse,
+                   "<ball_limit>: swing ranges must lie in [0, pi] and the twist range in "
+                   "[-pi, pi], min before max",
+                   limit));
   }
   return JointLimit::Ball(twist, a, v[6], v[7], v[8], v[9], v[10], v[11]);
 }
@@ -447,6 +495,13 @@ Result<void> KinematicsReader::Attach(pugi::xml_node attachment, size_t link) {
     auto index = AddJoint(std::move(j));
     if (!index) return Fail(index.error());
     exact_joint = previous = *index;
+  }
+  axes_ += static_cast<int64_t>(axes.size());
+  if (axes_ > options_.max_scene_nodes) {
+    return Fail(At(ErrorCode::kUnsupported,
+                   "the kinematics models have more than " +
+                       std::to_string(options_.max_scene_nodes) + " joint axes in all",
+                   attachment));
   }
   for (size_t k = 0; k < axes.size(); ++k) {
     const pugi::xml_node a = axes[k];
@@ -507,8 +562,12 @@ Result<void> KinematicsReader::Attach(pugi::xml_node attachment, size_t link) {
 }
 
 // "model/link" (a SIDREF to a link) or a bare link sid.
+// The model part must name a model that was read, unless it names no
+// model of the document at all (then it is taken for an instance's sid and
+// the link must be the only one with that sid).
 const KLink* KinematicsReader::FindLink(const std::string& ref) {
-  if (links_by_sid_.empty()) {
+  if (!links_indexed_) {
+    links_indexed_ = true;
     for (size_t l = 0; l < links_.size(); ++l) {
       if (!links_[l].sid.empty()) links_by_sid_[links_[l].sid].push_back(l);
     }
@@ -521,7 +580,8 @@ const KLink* KinematicsReader::FindLink(const std::string& ref) {
   for (size_t l : found->second) {
     if (links_[l].model_id == model) return &links_[l];
   }
-  return &links_[found->second.front()];
+  if (Is(ByUrl(ids_, "#" + model), "kinematics_model")) return nullptr;  // a model not read
+  return found->second.size() == 1 ? &links_[found->second.front()] : nullptr;
 }
 
 void KinematicsReader::AddChain(const std::string& name, pugi::xml_node origin, pugi::xml_node tip) {
@@ -568,7 +628,10 @@ Result<void> KinematicsReader::ReadChains() {
       if (name.empty()) name = Attr(system, "id");
       const pugi::xml_node common = Child(Child(system, "kinematics"), "technique_common");
       const pugi::xml_node origin = Child(common, "frame_origin"), tip = Child(common, "frame_tip");
-      if (origin && tip) AddChain(name, origin, tip);
+      if (origin && tip) {
+        frames_written_ = true;
+        AddChain(name, origin, tip);
+      }
       // OpenRAVE writes its manipulators as extras of the same form.
       for (pugi::xml_node e = system.first_child(); e; e = e.next_sibling()) {
         if (!Is(e, "extra") || Attr(e, "type") != "manipulator") continue;
@@ -577,12 +640,15 @@ Result<void> KinematicsReader::ReadChains() {
           const pugi::xml_node o = Child(t, "frame_origin"), f = Child(t, "frame_tip");
           std::string extra_name = Attr(e, "name");
           if (extra_name.empty()) extra_name = name;
-          if (o && f) AddChain(extra_name, o, f);
+          if (o && f) {
+            frames_written_ = true;
+            AddChain(extra_name, o, f);
+          }
         }
       }
     }
   }
-  if (!chains_.empty()) return {};
+  if (!chains_.empty() || frames_written_) return {};
   // No chain written: one from each root link to each leaf link.
   std::vector<const KLink*> leaves;
   for (const KLink& l : links_) {
@@ -606,15 +672,18 @@ Result<void> KinematicsReader::ReadChains() {
 }
 
 Result<void> KinematicsReader::Finish() {
-  // Unique joint names.
+  // Unique joint names; per base name the next "_k" suffix to try (all
+  // below it are taken), so many equal names cost no rescans.
   std::unordered_set<std::string> used;
+  std::unordered_map<std::string, int> next_suffix;
   std::vector<std::string> names(joints_.size());
   LineIndex lines(utf8_);
   for (size_t j = 0; j < joints_.size(); ++j) {
     const KJoint& k = joints_[j];
     std::string name = k.base_name;
-    for (int suffix = 2; used.count(name) != 0; ++suffix) {
-      name = k.base_name + "_" + std::to_string(suffix);
+    if (used.count(name) != 0) {
+      int& suffix = next_suffix.try_emplace(k.base_name, 2).first->second;
+      for (; used.count(name) != 0; ++suffix) name = k.base_name + "_" + std::to_string(suffix);
     }
     if (name != k.base_name) {
       Note("joint \"" + k.base_name + "\" (line " + std::to_string(lines.LineOf(k.element)) +
@@ -672,13 +741,17 @@ Result<void> KinematicsReader::Finish() {
     out_->skeleton.roots.push_back(make(make, j));
   }
   std::unordered_set<std::string> chain_names;
+  std::unordered_map<std::string, int> next_chain_suffix;
   for (KChain& k : chains_) {
     RawChain& chain = k.chain;
     chain.root = names[static_cast<size_t>(k.root)];
     chain.tip = names[static_cast<size_t>(k.tip)];
     const std::string base = chain.name;
-    for (int suffix = 2; !chain_names.insert(chain.name).second; ++suffix) {
-      chain.name = base + "_" + std::to_string(suffix);
+    if (!chain_names.insert(chain.name).second) {
+      int& suffix = next_chain_suffix.try_emplace(base, 2).first->second;
+      for (; !chain_names.insert(chain.name).second; ++suffix) {
+        chain.name = base + "_" + std::to_string(suffix);
+      }
     }
     out_->skeleton.chains.push_back(std::move(chain));
   }
@@ -690,18 +763,11 @@ Result<void> KinematicsReader::Run() {
   if (!models) return Fail(models.error());
   std::string available;
   for (pugi::xml_node model : *models) {
-    if (!options_.root.empty()) {
-      const pugi::xml_node link = Child(Child(model, "technique_common"), "link");
-      const bool chosen = Attr(model, "id") == options_.root ||
-                          Attr(model, "name") == options_.root ||
-                          (link && (Attr(link, "sid") == options_.root ||
-                                    Attr(link, "name") == options_.root));
-      if (!chosen) {
-        available += (available.empty() ? "" : ", ") + Attr(model, "id");
-        continue;
-      }
-    }
-    auto r = ReadModel(model);
+    // ColladaReadOptions::root names a whole model, or one root link.
+    const bool whole = options_.root.empty() || Attr(model, "id") == options_.root ||
+                       Attr(model, "name") == options_.root;
+    if (!whole) available += (available.empty() ? "" : ", ") + Attr(model, "id");
+    auto r = ReadModel(model, whole ? std::string() : options_.root);
     if (!r) return r;
   }
   if (joints_.empty()) {

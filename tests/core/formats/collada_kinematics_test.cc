@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <numbers>
 #include <string>
@@ -208,7 +209,7 @@ TEST(ColladaKinematicsTest, BadKinematicsGetLocatedErrors) {
              "<instance_articulated_system url=\"#a\"/></kinematics_scene>"
              "</library_kinematics_scenes>",
              "<scene><instance_kinematics_scene url=\"#ks\"/></scene>"),
-       ErrorCode::kParse, "(a cycle?)"},
+       ErrorCode::kParse, "(a cycle)"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.message);
@@ -237,7 +238,11 @@ TEST(ColladaKinematicsTest, SourceAndRootOptions) {
   // A kinematics document asked for its visual scene.
   ColladaReadOptions vis;
   vis.source = ColladaSkeletonSource::kVisualScene;
-  EXPECT_FALSE(Read(OneHinge(""), vis).has_value());
+  const auto visual_only = Read(OneHinge(""), vis);
+  ASSERT_FALSE(visual_only.has_value());
+  EXPECT_EQ(visual_only.error().code, ErrorCode::kUnsupported);
+  EXPECT_NE(visual_only.error().message.find("no <visual_scene>"), std::string::npos)
+      << visual_only.error().ToString();
   // Root chooses a model by id, or names the ones there are.
   ColladaReadOptions root;
   root.root = "m";
@@ -248,6 +253,93 @@ TEST(ColladaKinematicsTest, SourceAndRootOptions) {
   EXPECT_EQ(wrong.error().code, ErrorCode::kNotFound);
   EXPECT_NE(wrong.error().message.find("(models: m)"), std::string::npos)
       << wrong.error().ToString();
+}
+
+TEST(ColladaKinematicsTest, HostileStructuresStayCheap) {
+  // Sixteen levels of articulated systems, each instancing the next ten
+  // times: each system is expanded once, not once per path (10^15).
+  std::string systems;
+  for (int i = 1; i <= 16; ++i) {
+    systems += "<articulated_system id=\"a" + std::to_string(i) + "\">";
+    if (i < 16) {
+      systems += "<motion>";
+      for (int k = 0; k < 10; ++k) {
+        systems += "<instance_articulated_system url=\"#a" + std::to_string(i + 1) + "\"/>";
+      }
+      systems += "</motion>";
+    } else {
+      systems += "<kinematics><instance_kinematics_model url=\"#m\"/></kinematics>";
+    }
+    systems += "</articulated_system>";
+  }
+  const std::string diamond =
+      Doc15("<library_articulated_systems>" + systems +
+                "</library_articulated_systems><library_kinematics_models><kinematics_model "
+                "id=\"m\"><technique_common><link sid=\"base\"/></technique_common>"
+                "</kinematics_model></library_kinematics_models><library_kinematics_scenes>"
+                "<kinematics_scene id=\"ks\"><instance_articulated_system url=\"#a1\"/>"
+                "</kinematics_scene></library_kinematics_scenes>",
+            "<scene><instance_kinematics_scene url=\"#ks\"/></scene>");
+  const auto r = Read(diamond);
+  ASSERT_TRUE(r.has_value()) << r.error().ToString();
+  EXPECT_EQ(r->joints.size(), 1u);
+  // Thousands of attachments of one joint: unique names, one pass.
+  std::string many;
+  for (int k = 0; k < 3000; ++k) many += "<attachment_full joint=\"m/r\"><link/></attachment_full>";
+  const auto named = Read(OneHinge("", many));
+  ASSERT_TRUE(named.has_value()) << named.error().ToString();
+  ASSERT_EQ(named->joints.size(), 3002u);
+  EXPECT_EQ(named->joints.back().name, "elbow_3001");
+  EXPECT_TRUE(BuildSkeleton(named->skeleton).has_value());
+  // Bounds far past any joint are refused, not wrapped into nonsense.
+  const auto huge = Read(OneHinge("<limits><min>7e298</min><max>7e298</max></limits>"));
+  ASSERT_FALSE(huge.has_value());
+  EXPECT_NE(huge.error().message.find("lies beyond"), std::string::npos) << huge.error().ToString();
+  // A model with no name, id or sid anywhere still names its root.
+  const auto nameless = Read(Doc15("<library_kinematics_models><kinematics_model>"
+                                   "<technique_common><link/></technique_common>"
+                                   "</kinematics_model></library_kinematics_models>"));
+  ASSERT_TRUE(nameless.has_value()) << nameless.error().ToString();
+  EXPECT_EQ(nameless->joints[0].name, "link0");
+  EXPECT_TRUE(BuildSkeleton(nameless->skeleton).has_value());
+}
+
+TEST(ColladaKinematicsTest, ChainsNameLinksOfTheModelsRead) {
+  // An articulated system whose frames name model "other" (not read: the
+  // root option picks "m"), with a link sid that "m" has too.
+  const std::string two = Doc15(
+      "<library_joints><joint id=\"rj\"><revolute sid=\"ax\"><axis>0 0 1</axis></revolute>"
+      "</joint></library_joints><library_kinematics_models>"
+      "<kinematics_model id=\"m\"><technique_common><instance_joint url=\"#rj\" sid=\"r\"/>"
+      "<link sid=\"base\"><attachment_full joint=\"m/r\"><link sid=\"tip\"/>"
+      "</attachment_full></link></technique_common></kinematics_model>"
+      "<kinematics_model id=\"other\"><technique_common><instance_joint url=\"#rj\" sid=\"r\"/>"
+      "<link sid=\"base\"><attachment_full joint=\"other/r\"><translate>0 5 0</translate>"
+      "<link sid=\"tip\"/></attachment_full></link></technique_common></kinematics_model>"
+      "</library_kinematics_models><library_articulated_systems><articulated_system "
+      "id=\"arm\"><kinematics><instance_kinematics_model url=\"#other\"/><technique_common>"
+      "<frame_origin link=\"other/base\"/><frame_tip link=\"other/tip\"/>"
+      "</technique_common></kinematics></articulated_system></library_articulated_systems>");
+  ColladaReadOptions only_m;
+  only_m.root = "m";
+  const auto r = Read(two, only_m);
+  ASSERT_TRUE(r.has_value()) << r.error().ToString();
+  EXPECT_EQ(r->joints.size(), 2u);
+  EXPECT_TRUE(r->skeleton.chains.empty());
+  EXPECT_TRUE(HasNote(*r, "chain 'arm': link \"other/base\" is no link of the models read"))
+      << ::testing::PrintToString(r->notes);
+  // Both models read: the chain is "other"'s, the joint 5 up.
+  const auto both = Read(two);
+  ASSERT_TRUE(both.has_value());
+  ASSERT_EQ(both->skeleton.chains.size(), 1u);
+  EXPECT_EQ(both->skeleton.chains[0].root, "r_2");
+  // The root option also picks one root link by sid.
+  ColladaReadOptions by_link;
+  by_link.root = "base";
+  by_link.source = ColladaSkeletonSource::kKinematicsModels;
+  const auto links = Read(two, by_link);
+  ASSERT_TRUE(links.has_value());
+  EXPECT_EQ(links->roots.size(), 2u);  // both models' root links are "base"
 }
 
 TEST(ColladaKinematicsTest, LinkTransformsFollowTheJointsMotion) {
@@ -523,6 +615,64 @@ TEST(ColladaKinematicsExportTest, AModelThatDoesNotMirrorTheSceneIsLeftAside) {
   ASSERT_TRUE(r.has_value()) << r.error().ToString();
   EXPECT_TRUE(HasNote(*r, "do not mirror")) << ::testing::PrintToString(r->notes);
   EXPECT_TRUE(r->skeleton.chains.empty());
+}
+
+TEST(ColladaKinematicsExportTest, TwoSkeletonsOddNamesAndTheMayaFormComeBack) {
+  // Two roots; "arm.L" and "arm_L" both become the sid "arm_L" unless sids
+  // are allocated; a chain in each skeleton.
+  RawSkeleton raw;
+  for (const char* root_name : {"a", "b"}) {
+    RawJoint root;
+    root.name = root_name;
+    RawJoint upper;
+    upper.name = std::string(root_name) == "a" ? "arm.L" : "arm_L";
+    upper.rest_local.translation_m = Vec3(0.2, 0, 0);
+    upper.limit = JointLimit::Ball(Vec3::UnitX(), Vec3::UnitY(), 0.3, 0.4, 0.5, 0.6, -0.2, 0.7);
+    RawJoint lower;
+    lower.name = std::string(root_name) + "_elbow";
+    lower.rest_local = Transform{Vec3(0.3, 0, 0), Quat(Eigen::AngleAxisd(0.4, Vec3::UnitZ()))};
+    lower.limit = JointLimit::Hinge(Vec3::UnitZ(), -0.1, 2.0);
+    upper.children.push_back(lower);
+    root.children.push_back(upper);
+    root.rest_local.translation_m = Vec3(std::string(root_name) == "a" ? 0.0 : 1.0, 1, 0);
+    raw.roots.push_back(root);
+    raw.chains.push_back({std::string(root_name) + "_arm", upper.name, lower.name,
+                          Vec3(0.25, 0, 0)});
+  }
+  auto s = BuildSkeleton(raw);
+  ASSERT_TRUE(s.has_value()) << s.error().ToString();
+  for (ColladaTransformForm form :
+       {ColladaTransformForm::kMatrix, ColladaTransformForm::kDecomposedRotations}) {
+    SCOPED_TRACE(ColladaTransformFormName(form));
+    ColladaExportOptions options;
+    options.version = ColladaVersion::k150;
+    options.transform_form = form;
+    KeyPoseTrack track;
+    KeyPose key;
+    key.pose = Pose::Rest(*s);
+    ASSERT_TRUE(track.Insert(*s, key).has_value());
+    const auto text = WriteColladaAnimation(*s, track, options);
+    ASSERT_TRUE(text.has_value()) << text.error().ToString();
+    const auto back = ReadColladaSkeleton(*text, "two.dae");
+    ASSERT_TRUE(back.has_value()) << back.error().ToString();
+    EXPECT_TRUE(HasNote(*back, "mirrors the visual scene")) << ::testing::PrintToString(back->notes);
+    ExpectSameSkeleton(*s, *back);
+    // One skeleton of the two: its chain and limits only.
+    ColladaReadOptions only_b;
+    only_b.root = "b";
+    const auto b = ReadColladaSkeleton(*text, "two.dae", only_b);
+    ASSERT_TRUE(b.has_value()) << b.error().ToString();
+    ASSERT_EQ(b->skeleton.chains.size(), 1u);
+    EXPECT_EQ(b->skeleton.chains[0].name, "b_arm");
+    EXPECT_EQ(FindRaw(b->skeleton.roots, "b_elbow")->limit.type, JointType::kHinge);
+    if (!testing::FindOnPath("xmllint").empty() &&
+        std::filesystem::exists(testing::SharedDataPath("collada/schema/catalog.xml"))) {
+      const std::string dir = testing::TempDir("collada15-two");
+      const std::string path = dir + "/two.dae";
+      ASSERT_TRUE(WriteFileAtomic(path, *text).has_value());
+      EXPECT_EQ(testing::ColladaSchemaErrors(path, dir + "/two.log", "1.5"), "");
+    }
+  }
 }
 
 TEST(ColladaKinematicsExportTest, AChainFromARootCannotBeWritten) {
