@@ -55,8 +55,9 @@
 // before. Joints are named by the <instance_joint>'s name, else the
 // <joint>'s, else the sid the model gives it, with ".<axis sid>" for each
 // axis of a compound joint; root joints by the link's name, else its sid,
-// else the model's name or id. A link's own transforms follow its joint's motion, so they are
-// folded into the rest transforms of the links attached to it. Revolute
+// else the model's name or id. A link's own transforms follow its joint's
+// motion, so they are folded into the rest transforms of the links
+// attached to it. Revolute
 // axes become hinge limits (core/kinematics/joint_limits.h) about the axis
 // with the <limits> as written when they fit within +-180 degrees of the
 // rest (a range is shifted by whole turns when that makes it fit, and cut
@@ -69,7 +70,12 @@
 // ColladaSkeleton::kinematic_axes keeps every axis as written. Closed loops
 // (<attachment_start>, <attachment_end>) are skipped with a note, and the
 // joint values of the kinematics scene are not applied (the rest pose is
-// every axis at 0).
+// every axis at 0). A document with both JOINT nodes and a kinematics
+// model (posebridge's own 1.5 export, collada_writer.h) is read from its
+// visual scene; when the model mirrors those joints (same names, parents
+// and places within 1e-6 m) the skeleton takes the model's limits and
+// chains, else a note says where they differ (not with kBindPose, whose
+// rest frames are not the model's).
 //
 // Out of scope, with a kUnsupported error that says so: documents with no
 // joint in the visual scene and no kinematics model (animation-only
@@ -131,8 +137,9 @@ enum class ColladaSkeletonSource {
 
 struct ColladaReadOptions {
   // Keep only the skeleton whose root joint has this id, sid, name
-  // attribute or joint name. Empty (default): every root joint, all under
-  // one RawSkeleton.
+  // attribute or joint name (from kinematics models: the kinematics
+  // model's id or name, or a root link's sid or name). Empty (default):
+  // every root joint, all under one RawSkeleton.
   std::string root;
   ColladaRestPose rest_pose = ColladaRestPose::kVisualScene;
   ColladaSkeletonSource source = ColladaSkeletonSource::kAuto;
@@ -218,7 +225,8 @@ struct ColladaKinematicAxis {
 struct ColladaSkeleton {
   // Metres, Y up. rest_local per ColladaReadOptions::rest_pose. From the
   // visual scene: no chains (COLLADA's visual scenes have none) and free
-  // joint limits; from kinematics models: their chains and limits.
+  // joint limits, unless a mirroring kinematics model gives them; from
+  // kinematics models: their chains and limits.
   RawSkeleton skeleton;
   // kVisualScene or kKinematicsModels: where `skeleton` came from.
   ColladaSkeletonSource source = ColladaSkeletonSource::kVisualScene;
