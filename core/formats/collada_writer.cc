@@ -153,21 +153,26 @@ void AppendSource(pugi::xml_node animation, IdAllocator& ids,
   }
 }
 
-// One <animation id="<jid>-<what>"> in `library` with TIME, output and
-// INTERPOLATION sources, a sampler and a channel to `target`.
-void AppendAnimation(pugi::xml_node library, IdAllocator& ids,
-                     const std::string& jid, const std::string& what,
+// Ids of one <animation>: its own, and "<prefix>-time",
+// "<prefix>-<output>", "<prefix>-interpolation", "<prefix>-sampler" for its
+// parts (taken in that order).
+struct AnimationIds {
+  std::string animation, prefix, output;
+};
+
+// One <animation> in `library` with TIME, output and INTERPOLATION
+// sources, a sampler and a channel to `target`.
+void AppendAnimation(pugi::xml_node library, IdAllocator& ids, const AnimationIds& names,
                      const std::string& times, const std::string& values,
                      const std::string& interpolations, size_t num_samples,
                      int stride, std::initializer_list<Param> params,
                      const std::string& target) {
   pugi::xml_node animation = Child(library, "animation");
-  const std::string base = jid + "-" + what;
-  animation.append_attribute("id") = ids.Take(base).c_str();
-  const std::string input_id = ids.Take(base + "-time");
-  const std::string output_id = ids.Take(base + "-output");
-  const std::string interp_id = ids.Take(base + "-interpolation");
-  const std::string sampler_id = ids.Take(base + "-sampler");
+  animation.append_attribute("id") = ids.Take(names.animation).c_str();
+  const std::string input_id = ids.Take(names.prefix + "-time");
+  const std::string output_id = ids.Take(names.prefix + "-" + names.output);
+  const std::string interp_id = ids.Take(names.prefix + "-interpolation");
+  const std::string sampler_id = ids.Take(names.prefix + "-sampler");
   AppendSource(animation, ids, input_id, "float_array", times, num_samples, 1,
                {{"TIME", "float"}});
   AppendSource(animation, ids, output_id, "float_array", values, num_samples,
@@ -578,14 +583,16 @@ Result<std::string> WriteColladaAnimation(const Skeleton& skeleton,
     const std::string& jid = joint_ids[j];
     DecomposedJoint& d = euler[j];
     if (d.translation_moves) {
-      AppendAnimation(animations, ids, jid, "translate", times, d.translate,
+      const std::string base = jid + "-translate";
+      AppendAnimation(animations, ids, {base, base, "output"}, times, d.translate,
                       interpolations, num_samples, 3,
                       {{"X", "float"}, {"Y", "float"}, {"Z", "float"}},
                       jid + "/translate");
     }
     const char* const sids[3] = {"rotateZ", "rotateY", "rotateX"};
     for (int a = 0; a < 3; ++a) {
-      AppendAnimation(animations, ids, jid, sids[a], times, d.rotate[a],
+      const std::string base = jid + "-" + sids[a];
+      AppendAnimation(animations, ids, {base, base, "output"}, times, d.rotate[a],
                       interpolations, num_samples, 1, {{"ANGLE", "float"}},
                       jid + "/" + sids[a] + ".ANGLE");
       d.rotate[a].clear();
@@ -594,32 +601,9 @@ Result<std::string> WriteColladaAnimation(const Skeleton& skeleton,
   }
   for (size_t j = 0; j < num_joints && !decomposed; ++j) {
     const std::string& jid = joint_ids[j];
-    pugi::xml_node animation = Child(animations, "animation");
-    animation.append_attribute("id") = ids.Take(jid + "-anim").c_str();
-    const std::string input_id = ids.Take(jid + "-time");
-    const std::string output_id = ids.Take(jid + "-matrix");
-    const std::string interp_id = ids.Take(jid + "-interpolation");
-    const std::string sampler_id = ids.Take(jid + "-sampler");
-    AppendSource(animation, ids, input_id, "float_array", times, num_samples, 1,
-                 {{"TIME", "float"}});
-    AppendSource(animation, ids, output_id, "float_array", matrices[j],
-                 num_samples, 16, {{"TRANSFORM", "float4x4"}});
-    AppendSource(animation, ids, interp_id, "Name_array", interpolations,
-                 num_samples, 1, {{"INTERPOLATION", "Name"}});
-    pugi::xml_node sampler = Child(animation, "sampler");
-    sampler.append_attribute("id") = sampler_id.c_str();
-    const std::pair<const char*, const std::string*> inputs[] = {
-        {"INPUT", &input_id},
-        {"OUTPUT", &output_id},
-        {"INTERPOLATION", &interp_id}};
-    for (const auto& [semantic, id] : inputs) {
-      pugi::xml_node input = Child(sampler, "input");
-      input.append_attribute("semantic") = semantic;
-      input.append_attribute("source") = ("#" + *id).c_str();
-    }
-    pugi::xml_node channel = Child(animation, "channel");
-    channel.append_attribute("source") = ("#" + sampler_id).c_str();
-    channel.append_attribute("target") = (jid + "/transform").c_str();
+    AppendAnimation(animations, ids, {jid + "-anim", jid, "matrix"}, times, matrices[j],
+                    interpolations, num_samples, 16, {{"TRANSFORM", "float4x4"}},
+                    jid + "/transform");
     matrices[j].clear();
     matrices[j].shrink_to_fit();
   }
