@@ -1080,19 +1080,10 @@ Result<ColladaGeometry> GeometryReader::Run(std::string_view bytes) {
     }
   }
 
-  pugi::xml_node scene;
-  const pugi::xml_node instance = Child(Child(root, "scene"), "instance_visual_scene");
-  if (instance) {
-    scene = ByUrl(ids_, Attr(instance, "url"));
-    if (!Is(scene, "visual_scene")) {
-      return Fail(At(ErrorCode::kParse,
-                     "<instance_visual_scene url=\"" + Attr(instance, "url") +
-                         "\"> names no <visual_scene>",
-                     instance));
-    }
-  } else {
-    scene = Child(Child(root, "library_visual_scenes"), "visual_scene");
-  }
+  bool instanced = false;
+  auto found = InstancedVisualScene(root, ids_, file_, utf8_, &instanced);
+  if (!found) return Fail(found.error());
+  const pugi::xml_node scene = *found;
   if (!scene) {
     Note("the document has no <visual_scene>: no mesh is placed");
   } else {

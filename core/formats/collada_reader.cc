@@ -714,23 +714,13 @@ Result<ColladaSkeleton> Reader::Run(std::string_view bytes) {
     return ReadKinematics(root);
   }
 
-  pugi::xml_node scene;
-  const pugi::xml_node instance =
-      Child(Child(root, "scene"), "instance_visual_scene");
-  if (instance) {
-    scene = ById(Attr(instance, "url"));
-    if (!Is(scene, "visual_scene")) {
-      return Fail(At(ErrorCode::kParse,
-                     "<instance_visual_scene url=\"" + Attr(instance, "url") +
-                         "\"> names no <visual_scene>",
-                     instance));
-    }
-  } else {
-    scene = Child(Child(root, "library_visual_scenes"), "visual_scene");
-    if (scene) {
-      Note("no <scene><instance_visual_scene>; read the first visual scene '" +
-           Attr(scene, "id") + "'");
-    }
+  bool instanced = false;
+  auto found = InstancedVisualScene(root, ids_, file_, utf8_, &instanced);
+  if (!found) return Fail(found.error());
+  const pugi::xml_node scene = *found;
+  if (scene && !instanced) {
+    Note("no <scene><instance_visual_scene>; read the first visual scene '" +
+         Attr(scene, "id") + "'");
   }
   if (!scene) return Fallback(root, scene);
   out_.visual_scene_id = Attr(scene, "id");

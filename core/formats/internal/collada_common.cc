@@ -289,6 +289,22 @@ Result<Mat4> NodeLocalMatrix(pugi::xml_node node, const std::string& file,
   return local;
 }
 
+Result<pugi::xml_node> InstancedVisualScene(
+    pugi::xml_node root, const std::unordered_map<std::string, pugi::xml_node>& ids,
+    const std::string& file, std::string_view utf8, bool* instanced) {
+  const pugi::xml_node instance = Child(Child(root, "scene"), "instance_visual_scene");
+  *instanced = static_cast<bool>(instance);
+  if (!instance) return Child(Child(root, "library_visual_scenes"), "visual_scene");
+  const pugi::xml_node scene = ByUrl(ids, Attr(instance, "url"));
+  if (!Is(scene, "visual_scene")) {
+    return Fail(At(ErrorCode::kParse,
+                   "<instance_visual_scene url=\"" + Attr(instance, "url") +
+                       "\"> names no <visual_scene>",
+                   file, utf8, instance));
+  }
+  return scene;
+}
+
 Result<void> LoadDocument(std::string_view bytes, const std::string& file,
                           pugi::xml_document* doc, std::string* storage,
                           std::string_view* utf8) {

@@ -136,6 +136,14 @@ std::unordered_map<std::string, pugi::xml_node> IndexIds(pugi::xml_node root);
 pugi::xml_node ByUrl(const std::unordered_map<std::string, pugi::xml_node>& ids,
                      std::string_view url);
 
+// The <visual_scene> that <scene><instance_visual_scene url> names, or the
+// first of <library_visual_scenes> when there is no instance (*instanced is
+// then false); a null node when the document has none. A url naming no
+// <visual_scene> is a located kParse error.
+Result<pugi::xml_node> InstancedVisualScene(
+    pugi::xml_node root, const std::unordered_map<std::string, pugi::xml_node>& ids,
+    const std::string& file, std::string_view utf8, bool* instanced);
+
 // 1-based line of a byte offset, O(log lines) after one scan.
 class LineIndex {
  public:
