@@ -16,6 +16,7 @@ add_library(pb_core
   animation/interpolation.cc
   animation/pose_complexity.cc
   formats/collada_writer.cc
+  formats/collada_document.cc
   formats/collada_reader.cc formats/internal/collada_common.cc
   formats/internal/collada_kinematics.cc
   formats/collada_animation.cc

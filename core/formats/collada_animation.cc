@@ -38,10 +38,11 @@ struct SourceData {
 
 class AnimationReader {
  public:
-  AnimationReader(const std::string& file, const ColladaAnimationOptions& options)
-      : file_(file), options_(options) {}
+  AnimationReader(const ParsedDocument& doc, const ColladaAnimationOptions& options)
+      : doc_(doc), file_(doc.file), utf8_(doc.utf8), lines_(doc.lines()), ids_(doc.ids),
+        options_(options) {}
 
-  Result<ColladaAnimations> Run(std::string_view bytes);
+  Result<ColladaAnimations> Run();
 
  private:
   Error ErrorAt(ErrorCode code, std::string message, pugi::xml_node node) const {
@@ -58,16 +59,13 @@ class AnimationReader {
   Result<void> ResolveTarget(pugi::xml_node channel, ColladaChannel* c, bool* skip);
   Result<void> ReadClips(pugi::xml_node root);
 
-  std::string file_;
+  const ParsedDocument& doc_;
+  const std::string& file_;
+  std::string_view utf8_;  // the document as UTF-8
+  const LineIndex& lines_;
+  const std::unordered_map<std::string, pugi::xml_node>& ids_;
   ColladaAnimationOptions options_;
-  // The document as UTF-8: a view of the caller's bytes, or of
-  // utf8_storage_ when they had to be decoded (LoadDocument).
-  std::string utf8_storage_;
-  std::string_view utf8_;
-  pugi::xml_document doc_;
-  std::optional<LineIndex> lines_;
   ColladaAnimations out_;
-  std::unordered_map<std::string, pugi::xml_node> ids_;
   // <node> and transform elements -> (node index, element index or -1).
   std::unordered_map<const void*, std::pair<int, int>> node_index_;
   // <animation> element -> the channels it holds, [first, last).
@@ -92,7 +90,7 @@ Result<void> AnimationReader::ReadNodes(pugi::xml_node root) {
       node.id = Attr(n, "id");
       node.sid = Attr(n, "sid");
       node.name = Attr(n, "name");
-      node.line = lines_->LineOf(n);
+      node.line = lines_.LineOf(n);
       const pugi::xml_node up = n.parent();
       if (Is(up, "node")) {
         const auto it = node_index_.find(up.internal_object());
@@ -111,7 +109,7 @@ Result<void> AnimationReader::ReadNodes(pugi::xml_node root) {
         ColladaTransformElement e;
         e.kind = std::string(LocalName(c));
         e.sid = Attr(c, "sid");
-        e.line = lines_->LineOf(c);
+        e.line = lines_.LineOf(c);
         const size_t expected = TransformValueCount(e.kind);
         std::string storage;
         NumberList list;
@@ -434,7 +432,7 @@ Result<void> AnimationReader::ReadChannel(pugi::xml_node channel,
   ColladaChannel c;
   c.target = Attr(channel, "target");
   c.animation_id = animation_id;
-  c.line = lines_->LineOf(channel);
+  c.line = lines_.LineOf(channel);
   const std::string url = Attr(channel, "source");
   const pugi::xml_node sampler = ById(url);
   if (!Is(sampler, "sampler")) {
@@ -689,19 +687,15 @@ Result<void> AnimationReader::ReadClips(pugi::xml_node root) {
   return {};
 }
 
-Result<ColladaAnimations> AnimationReader::Run(std::string_view bytes) {
-  auto loaded = LoadDocument(bytes, file_, &doc_, &utf8_storage_, &utf8_);
-  if (!loaded) return Fail(loaded.error());
-  lines_.emplace(utf8_);
-  const pugi::xml_node root = doc_.document_element();
-  auto header = ReadHeader(root, file_, utf8_, &out_.notes);
-  if (!header) return Fail(header.error());
+Result<ColladaAnimations> AnimationReader::Run() {
+  const pugi::xml_node root = doc_.root;
+  const Header& header = doc_.header;
+  out_.notes = doc_.header_notes;
   out_.file = file_;
-  out_.version = header->version;
-  out_.unit_m = header->unit_m;
-  out_.up_axis = header->up_axis;
-  out_.document_to_model = header->document_to_model;
-  ids_ = IndexIds(root);
+  out_.version = header.version;
+  out_.unit_m = header.unit_m;
+  out_.up_axis = header.up_axis;
+  out_.document_to_model = header.document_to_model;
   if (auto r = ReadNodes(root); !r) return Fail(r.error());
   for (pugi::xml_node lib = root.first_child(); lib; lib = lib.next_sibling()) {
     if (!Is(lib, "library_animations")) continue;
@@ -999,11 +993,20 @@ std::vector<std::string> PoseSampler::Animated(const std::vector<bool>& active) 
 
 }  // namespace
 
+Result<ColladaAnimations> ReadColladaAnimations(const ColladaDocument& document,
+                                                const ColladaAnimationOptions& options) {
+  AnimationReader reader(document.parsed(), options);
+  return reader.Run();
+}
+
 Result<ColladaAnimations> ReadColladaAnimations(std::string_view bytes,
                                                 const std::string& file_for_errors,
                                                 const ColladaAnimationOptions& options) {
-  AnimationReader reader(file_for_errors, options);
-  return reader.Run(bytes);
+  ParsedDocument doc;
+  doc.file = file_for_errors;
+  if (auto parsed = ParseDocument(bytes, &doc); !parsed) return Fail(parsed.error());
+  AnimationReader reader(doc, options);
+  return reader.Run();
 }
 
 Result<ColladaAnimations> LoadColladaAnimations(const std::string& path,

@@ -178,6 +178,10 @@ Result<ColladaAnimations> ReadColladaAnimations(
     std::string_view bytes, const std::string& file_for_errors,
     const ColladaAnimationOptions& options = {});
 
+// The same, from a document parsed once (core/formats/collada_document.h).
+Result<ColladaAnimations> ReadColladaAnimations(const ColladaDocument& document,
+                                                const ColladaAnimationOptions& options = {});
+
 // ReadFile(path), then ReadColladaAnimations.
 Result<ColladaAnimations> LoadColladaAnimations(
     const std::string& path, const ColladaAnimationOptions& options = {});

@@ -94,21 +94,19 @@ Vec3 UnitOrZero(const Vec3& v) {
 
 class GeometryReader {
  public:
-  GeometryReader(const std::string& file, const ColladaSkeleton& skeleton,
+  GeometryReader(const ParsedDocument& doc, const ColladaSkeleton& skeleton,
                  const ColladaGeometryOptions& options)
-      : file_(file), skeleton_(skeleton), options_(options) {}
+      : doc_(doc), file_(doc.file), utf8_(doc.utf8), ids_(doc.ids), skeleton_(skeleton),
+        options_(options) {}
 
-  Result<ColladaGeometry> Run(std::string_view bytes);
+  Result<ColladaGeometry> Run();
 
  private:
   Error At(ErrorCode code, std::string message, pugi::xml_node node) const {
     return ax::NodeError(code, std::move(message), file_, utf8_, node);
   }
   void Note(std::string note) { out_.notes.push_back(std::move(note)); }
-  int64_t LineOf(pugi::xml_node node) {
-    if (!lines_) lines_.emplace(utf8_);
-    return lines_->LineOf(node);
-  }
+  int64_t LineOf(pugi::xml_node node) const { return doc_.lines().LineOf(node); }
 
   Result<int64_t> InputOffset(pugi::xml_node input) const;
   Result<void> CountIndices(size_t n, pugi::xml_node node);
@@ -127,15 +125,13 @@ class GeometryReader {
   Result<void> Emit(const LocalMesh& local, pugi::xml_node instance, pugi::xml_node node,
                     const Mat4& transform, ColladaMesh mesh);
 
-  std::string file_;
+  const ParsedDocument& doc_;
+  const std::string& file_;
+  std::string_view utf8_;  // the document as UTF-8
+  const std::unordered_map<std::string, pugi::xml_node>& ids_;
   const ColladaSkeleton& skeleton_;
   ColladaGeometryOptions options_;
-  std::string utf8_storage_;
-  std::string_view utf8_;
-  pugi::xml_document doc_;
   ColladaGeometry out_;
-  std::unordered_map<std::string, pugi::xml_node> ids_;
-  std::optional<LineIndex> lines_;
   std::unordered_map<const void*, std::unique_ptr<Source>> sources_;
   std::unordered_map<const void*, std::unique_ptr<LocalMesh>> meshes_;
   // Scene node index -> joint index of skeleton_.
@@ -1050,18 +1046,13 @@ Result<void> GeometryReader::Walk(pugi::xml_node node, const Mat4& parent_world,
   return {};
 }
 
-Result<ColladaGeometry> GeometryReader::Run(std::string_view bytes) {
-  auto loaded = LoadDocument(bytes, file_, &doc_, &utf8_storage_, &utf8_);
-  if (!loaded) return Fail(loaded.error());
-  const pugi::xml_node root = doc_.document_element();
-  std::vector<std::string> header_notes;
-  auto header = ReadHeader(root, file_, utf8_, &header_notes);
-  if (!header) return Fail(header.error());
-  out_.version = header->version;
-  out_.unit_m = header->unit_m;
-  out_.up_axis = header->up_axis;
-  out_.document_to_model = header->document_to_model;
-  ids_ = IndexIds(root);
+Result<ColladaGeometry> GeometryReader::Run() {
+  const pugi::xml_node root = doc_.root;
+  const Header& header = doc_.header;  // its notes are the skeleton's
+  out_.version = header.version;
+  out_.unit_m = header.unit_m;
+  out_.up_axis = header.up_axis;
+  out_.document_to_model = header.document_to_model;
 
   // Kinematics joints name no visual node (collada_reader.h): the meshes
   // stay where the visual scene puts them, on the model root.
@@ -1110,21 +1101,31 @@ Result<ColladaGeometry> GeometryReader::Run(std::string_view bytes) {
 
 }  // namespace
 
+Result<ColladaGeometry> ReadColladaGeometry(const ColladaDocument& document,
+                                            const ColladaSkeleton& skeleton,
+                                            const ColladaGeometryOptions& options) {
+  GeometryReader reader(document.parsed(), skeleton, options);
+  return reader.Run();
+}
+
 Result<ColladaGeometry> ReadColladaGeometry(std::string_view bytes,
                                             const std::string& file_for_errors,
                                             const ColladaSkeleton& skeleton,
                                             const ColladaGeometryOptions& options) {
-  GeometryReader reader(file_for_errors, skeleton, options);
-  return reader.Run(bytes);
+  ParsedDocument doc;
+  doc.file = file_for_errors;
+  if (auto parsed = ParseDocument(bytes, &doc); !parsed) return Fail(parsed.error());
+  GeometryReader reader(doc, skeleton, options);
+  return reader.Run();
 }
 
 Result<ColladaGeometry> LoadColladaGeometry(const std::string& path,
                                             const ColladaGeometryOptions& options,
                                             const ColladaReadOptions& skeleton_options,
                                             ColladaSkeleton* skeleton_out) {
-  auto bytes = ReadFile(path);
-  if (!bytes) return Fail(bytes.error());
-  auto skeleton = ReadColladaSkeleton(*bytes, path, skeleton_options);
+  auto document = ColladaDocument::Load(path);
+  if (!document) return Fail(document.error());
+  auto skeleton = ReadColladaSkeleton(*document, skeleton_options);
   ColladaSkeleton none;
   if (!skeleton) {
     // A document without joints is a figure without a skeleton: every mesh
@@ -1135,7 +1136,7 @@ Result<ColladaGeometry> LoadColladaGeometry(const std::string& path,
     }
   }
   const ColladaSkeleton& used = skeleton ? *skeleton : none;
-  auto geometry = ReadColladaGeometry(*bytes, path, used, options);
+  auto geometry = ReadColladaGeometry(*document, used, options);
   if (geometry && skeleton_out != nullptr) *skeleton_out = used;
   return geometry;
 }

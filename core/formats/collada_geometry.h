@@ -188,10 +188,16 @@ Result<ColladaGeometry> ReadColladaGeometry(std::string_view bytes,
                                             const ColladaSkeleton& skeleton,
                                             const ColladaGeometryOptions& options = {});
 
-// ReadFile(path), ReadColladaSkeleton (with `skeleton_options`), then
-// ReadColladaGeometry. A document without joints (ReadColladaSkeleton's
-// kUnsupported "no skeleton") reads with an empty skeleton; *skeleton_out,
-// when given, receives the skeleton used.
+// The same, from a document parsed once (core/formats/collada_document.h).
+Result<ColladaGeometry> ReadColladaGeometry(const ColladaDocument& document,
+                                            const ColladaSkeleton& skeleton,
+                                            const ColladaGeometryOptions& options = {});
+
+// ColladaDocument::Load(path), ReadColladaSkeleton (with
+// `skeleton_options`), then ReadColladaGeometry: one parse. A document
+// without joints (ReadColladaSkeleton's kUnsupported "no skeleton") reads
+// with an empty skeleton; *skeleton_out, when given, receives the skeleton
+// used.
 Result<ColladaGeometry> LoadColladaGeometry(const std::string& path,
                                             const ColladaGeometryOptions& options = {},
                                             const ColladaReadOptions& skeleton_options = {},

@@ -46,10 +46,10 @@ struct SceneNode {
 
 class Reader {
  public:
-  Reader(const std::string& file, const ColladaReadOptions& options)
-      : file_(file), options_(options) {}
+  Reader(const ParsedDocument& doc, const ColladaReadOptions& options)
+      : doc_(doc), file_(doc.file), utf8_(doc.utf8), ids_(doc.ids), options_(options) {}
 
-  Result<ColladaSkeleton> Run(std::string_view bytes);
+  Result<ColladaSkeleton> Run();
 
  private:
   Error At(ErrorCode code, std::string message, pugi::xml_node node) const {
@@ -58,10 +58,9 @@ class Reader {
   void Note(std::string note) { out_.notes.push_back(std::move(note)); }
   // The 1-based line of a byte offset into utf8_ (as LineColumnAt gives it),
   // in O(log lines): a document with many joints is not rescanned per joint.
-  int64_t LineAt(ptrdiff_t offset);
+  int64_t LineAt(ptrdiff_t offset) const { return doc_.lines().LineAt(offset); }
 
-  Result<void> ReadHeader(pugi::xml_node root);
-  void IndexIds(pugi::xml_node root);
+  void ReadHeader();
   pugi::xml_node ById(std::string_view url) const;
   Result<std::vector<double>> Numbers(pugi::xml_node node,
                                       size_t expected) const;
@@ -83,15 +82,12 @@ class Reader {
   Result<ColladaSkeleton> ReadKinematics(pugi::xml_node root);
   void AdoptKinematics(pugi::xml_node root);
 
-  std::string file_;
+  const ParsedDocument& doc_;
+  const std::string& file_;
+  std::string_view utf8_;  // the document as UTF-8
+  const std::unordered_map<std::string, pugi::xml_node>& ids_;
   ColladaReadOptions options_;
-  // The document as UTF-8: a view of the caller's bytes, or of
-  // utf8_storage_ when they had to be decoded (LoadDocument).
-  std::string utf8_storage_;
-  std::string_view utf8_;
-  pugi::xml_document doc_;
   ColladaSkeleton out_;
-  std::unordered_map<std::string, pugi::xml_node> ids_;
   std::vector<SceneNode> scene_;
   // Per scene node: bound by a skin; the first skin's INV_BIND_MATRIX.
   std::vector<bool> bound_;
@@ -112,29 +108,19 @@ class Reader {
   // FindBySid results by (start node, sid): a skin instanced many times
   // resolves its names once.
   mutable std::map<std::pair<const void*, std::string>, pugi::xml_node> sid_cache_;
-  // Line starts of utf8_; built on first use by LineAt().
-  std::optional<LineIndex> lines_;
   // Name attribute -> first scene node with it; built on first use.
   std::optional<std::unordered_map<std::string, int>> scene_by_name_;
 };
 
-int64_t Reader::LineAt(ptrdiff_t offset) {
-  if (!lines_) lines_.emplace(utf8_);
-  return lines_->LineAt(offset);
+void Reader::ReadHeader() {
+  const Header& header = doc_.header;
+  out_.notes = doc_.header_notes;
+  out_.version = header.version;
+  out_.version_attribute = header.version_attribute;
+  out_.unit_m = header.unit_m;
+  out_.up_axis = header.up_axis;
+  out_.document_to_model = header.document_to_model;
 }
-
-Result<void> Reader::ReadHeader(pugi::xml_node root) {
-  auto header = collada_internal::ReadHeader(root, file_, utf8_, &out_.notes);
-  if (!header) return Fail(header.error());
-  out_.version = std::move(header->version);
-  out_.version_attribute = std::move(header->version_attribute);
-  out_.unit_m = header->unit_m;
-  out_.up_axis = header->up_axis;
-  out_.document_to_model = header->document_to_model;
-  return {};
-}
-
-void Reader::IndexIds(pugi::xml_node root) { ids_ = collada_internal::IndexIds(root); }
 
 pugi::xml_node Reader::ById(std::string_view url) const { return ByUrl(ids_, url); }
 
@@ -697,13 +683,9 @@ Result<void> Reader::BuildJoints(pugi::xml_node root, pugi::xml_node scene) {
   return {};
 }
 
-Result<ColladaSkeleton> Reader::Run(std::string_view bytes) {
-  auto loaded = LoadDocument(bytes, file_, &doc_, &utf8_storage_, &utf8_);
-  if (!loaded) return Fail(loaded.error());
-  const pugi::xml_node root = doc_.document_element();
-  auto header = ReadHeader(root);
-  if (!header) return Fail(header.error());
-  IndexIds(root);
+Result<ColladaSkeleton> Reader::Run() {
+  const pugi::xml_node root = doc_.root;
+  ReadHeader();
   if (options_.source == ColladaSkeletonSource::kKinematicsModels) {
     if (!HasKinematicsModel(root)) {
       return Fail(At(ErrorCode::kNotFound,
@@ -849,11 +831,20 @@ Result<ColladaSkeleton> Reader::ReadKinematics(pugi::xml_node root) {
 
 }  // namespace
 
+Result<ColladaSkeleton> ReadColladaSkeleton(const ColladaDocument& document,
+                                            const ColladaReadOptions& options) {
+  Reader reader(document.parsed(), options);
+  return reader.Run();
+}
+
 Result<ColladaSkeleton> ReadColladaSkeleton(std::string_view bytes,
                                             const std::string& file_for_errors,
                                             const ColladaReadOptions& options) {
-  Reader reader(file_for_errors, options);
-  return reader.Run(bytes);
+  ParsedDocument doc;
+  doc.file = file_for_errors;
+  if (auto parsed = ParseDocument(bytes, &doc); !parsed) return Fail(parsed.error());
+  Reader reader(doc, options);
+  return reader.Run();
 }
 
 Result<ColladaSkeleton> LoadColladaSkeleton(const std::string& path,

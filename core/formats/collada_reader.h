@@ -110,6 +110,7 @@
 
 #include <Eigen/Core>
 
+#include "core/formats/collada_document.h"
 #include "core/math/transform.h"
 #include "core/result.h"
 #include "core/skeleton/raw_skeleton.h"
@@ -258,6 +259,10 @@ struct ColladaSkeleton {
 Result<ColladaSkeleton> ReadColladaSkeleton(
     std::string_view bytes, const std::string& file_for_errors,
     const ColladaReadOptions& options = {});
+
+// The same, from a document parsed once (core/formats/collada_document.h).
+Result<ColladaSkeleton> ReadColladaSkeleton(const ColladaDocument& document,
+                                            const ColladaReadOptions& options = {});
 
 // ReadFile(path), then ReadColladaSkeleton. A .zae (zip) archive fails with
 // kUnsupported: core reads no zip; the CLI extracts the document.

@@ -20,6 +20,7 @@ pb_add_test(collada_reader_test SOURCES formats/collada_reader_test.cc LIBS pb_c
 pb_add_test(collada_kinematics_test SOURCES formats/collada_kinematics_test.cc LIBS pb_core)
 pb_add_test(collada_animation_test SOURCES formats/collada_animation_test.cc LIBS pb_core)
 pb_add_test(collada_geometry_test SOURCES formats/collada_geometry_test.cc LIBS pb_core)
+pb_add_test(collada_document_test SOURCES formats/collada_document_test.cc LIBS pb_core)
 # Joint positions against assimp 5.2.5 (libassimp-dev); built only when found.
 find_package(assimp QUIET)
 if(assimp_FOUND)

@@ -447,4 +447,27 @@ int64_t LineIndex::LineOf(pugi::xml_node node) const {
   return offset >= 0 ? LineAt(offset) : 0;
 }
 
+const LineIndex& ParsedDocument::lines() const {
+  std::call_once(lines_once_, [this] { lines_.emplace(utf8); });
+  return *lines_;
+}
+
+Result<void> ParseDocument(std::string_view bytes, ParsedDocument* out) {
+  // LoadDocument decodes UTF-16 into its storage argument, which must not
+  // be the text being decoded (out->storage, for owned text).
+  std::string decoded;
+  auto loaded = LoadDocument(bytes, out->file, &out->doc, &decoded, &out->utf8);
+  if (!loaded) return Fail(loaded.error());
+  if (!decoded.empty() && out->utf8.data() == decoded.data()) {
+    out->storage = std::move(decoded);
+    out->utf8 = out->storage;
+  }
+  out->root = out->doc.document_element();
+  auto header = ReadHeader(out->root, out->file, out->utf8, &out->header_notes);
+  if (!header) return Fail(header.error());
+  out->header = std::move(header).value();
+  out->ids = IndexIds(out->root);
+  return {};
+}
+
 }  // namespace pb::collada_internal

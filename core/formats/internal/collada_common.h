@@ -13,6 +13,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -156,5 +157,36 @@ class LineIndex {
   std::vector<size_t> newlines_;
   size_t size_ = 0;
 };
+
+// A document parsed once for every reader (ColladaDocument holds one; the
+// one-call Read* functions make a private one that views their bytes):
+// LoadDocument, ReadHeader and IndexIds, in that order, with their errors.
+// Not movable: the readers keep pointers into `doc`.
+struct ParsedDocument {
+  ParsedDocument() = default;
+  ParsedDocument(const ParsedDocument&) = delete;
+  ParsedDocument& operator=(const ParsedDocument&) = delete;
+
+  std::string file;           // for errors and notes
+  std::string storage;        // owned text, or the UTF-8 decoding of UTF-16
+  std::string_view utf8;      // the document as UTF-8 (bytes or storage)
+  pugi::xml_document doc;
+  pugi::xml_node root;        // <COLLADA>
+  Header header;
+  std::vector<std::string> header_notes;  // ReadHeader's notes
+  std::unordered_map<std::string, pugi::xml_node> ids;  // IndexIds(root)
+
+  // The line index of utf8, built on first use (safe from several threads).
+  const LineIndex& lines() const;
+
+ private:
+  mutable std::once_flag lines_once_;
+  mutable std::optional<LineIndex> lines_;
+};
+
+// Parses `bytes` into *out (whose `file` is set): out->utf8 views `bytes`
+// when they are UTF-8, so they must outlive *out (pass out->storage to
+// parse owned text).
+Result<void> ParseDocument(std::string_view bytes, ParsedDocument* out);
 
 }  // namespace pb::collada_internal

@@ -39,6 +39,7 @@
 #include "core/formats/collada_writer.h"
 #include "core/skeleton/default_humanoid.h"
 #include "tests/helpers/gtest_math.h"
+#include "tests/helpers/collada_files.h"
 #include "tests/helpers/test_data.h"
 
 namespace pb {
@@ -195,20 +196,12 @@ const std::map<std::string, std::string>& AssimpCannot() {
 
 std::vector<std::string> FilesWithJoints() {
   std::vector<std::string> files;
-  const std::filesystem::path dir = testing::SharedDataPath("collada");
-  for (const auto& e : std::filesystem::recursive_directory_iterator(dir)) {
-    std::string ext = e.path().extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    if (!e.is_regular_file() || ext != ".dae") continue;
-    const auto s = LoadColladaSkeleton(e.path().string());
+  for (const std::string& f : testing::SharedColladaFiles(/*with_zae=*/false)) {
+    const auto s = LoadColladaSkeleton(testing::SharedDataPath("collada/" + f));
     // Kinematics skeletons have no JOINT node to match by name; see
     // PumaArmKinematicsAgreeWithItsVisualScene.
-    if (s && s->source == ColladaSkeletonSource::kVisualScene) {
-      files.push_back(std::filesystem::relative(e.path(), dir).generic_string());
-    }
+    if (s && s->source == ColladaSkeletonSource::kVisualScene) files.push_back(f);
   }
-  std::sort(files.begin(), files.end());
   return files;
 }
 

@@ -20,6 +20,7 @@
 
 #include "core/io/file.h"
 #include "tests/helpers/gtest_math.h"
+#include "tests/helpers/collada_files.h"
 #include "tests/helpers/test_data.h"
 
 namespace pb {
@@ -500,18 +501,10 @@ TEST(ColladaGeometryTest, DegeneratePolygonsAndNoMeshAreNotes) {
 
 std::vector<std::string> FilesWithGeometry() {
   std::vector<std::string> files;
-  const std::filesystem::path dir = testing::SharedDataPath("collada");
-  for (const auto& e : std::filesystem::recursive_directory_iterator(dir)) {
-    std::string ext = e.path().extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    if (!e.is_regular_file() || ext != ".dae") continue;
-    auto bytes = ReadFile(e.path().string());
-    if (bytes && bytes->find("<geometry") != std::string::npos) {
-      files.push_back(std::filesystem::relative(e.path(), dir).generic_string());
-    }
+  for (const std::string& f : testing::SharedColladaFiles(/*with_zae=*/false)) {
+    auto bytes = ReadFile(testing::SharedDataPath("collada/" + f));
+    if (bytes && bytes->find("<geometry") != std::string::npos) files.push_back(f);
   }
-  std::sort(files.begin(), files.end());
   return files;
 }
 

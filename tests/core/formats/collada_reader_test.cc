@@ -24,6 +24,7 @@
 #include "core/skeleton/default_humanoid.h"
 #include "core/skeleton/skeleton_builder.h"
 #include "tests/helpers/gtest_math.h"
+#include "tests/helpers/collada_files.h"
 #include "tests/helpers/test_data.h"
 
 namespace pb {
@@ -610,25 +611,9 @@ const std::map<std::string, Expectation>& Expected() {
   return m;
 }
 
-std::vector<std::string> SharedColladaFiles() {
-  std::vector<std::string> files;
-  const std::filesystem::path dir = testing::SharedDataPath("collada");
-  for (const auto& e : std::filesystem::recursive_directory_iterator(dir)) {
-    if (!e.is_regular_file()) continue;
-    std::string ext = e.path().extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    if (ext == ".dae" || ext == ".zae") {
-      files.push_back(std::filesystem::relative(e.path(), dir).generic_string());
-    }
-  }
-  std::sort(files.begin(), files.end());
-  return files;
-}
-
 TEST(ColladaConformanceTest, EveryFileLoadsOrIsPreciselyOutOfScope) {
   PB_REQUIRE_SHARED_DATA("collada");
-  const std::vector<std::string> files = SharedColladaFiles();
+  const std::vector<std::string> files = testing::SharedColladaFiles();
   EXPECT_GE(files.size(), Expected().size());
   for (const std::string& f : files) {
     SCOPED_TRACE(f);
