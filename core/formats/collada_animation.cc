@@ -34,6 +34,9 @@ struct SourceData {
   std::vector<double> numbers;      // count * stride, for float_array
   std::vector<std::string> names;   // count * stride, for Name_array
   pugi::xml_node array;             // the array element (for errors)
+  // The channel (index into ColladaAnimations::channels) that `numbers`
+  // were moved into as its values, or -1 while they are here.
+  int taken_by = -1;
 };
 
 class AnimationReader {
@@ -54,7 +57,11 @@ class AnimationReader {
   Result<void> ReadAnimation(pugi::xml_node animation, const std::string& id,
                              int depth);
   Result<void> ReadChannel(pugi::xml_node channel, const std::string& animation_id);
-  Result<SourceData> ReadSource(pugi::xml_node input, bool names);
+  // The source an <input> names, parsed once and cached; `current` is the
+  // channel being read (see Restore).
+  Result<SourceData*> ReadSource(pugi::xml_node input, bool names,
+                                 const ColladaChannel& current);
+  void Restore(SourceData* d, const ColladaChannel& current) const;
   Result<void> Charge(const SourceData& d, pugi::xml_node accessor);
   Result<void> ResolveTarget(pugi::xml_node channel, ColladaChannel* c, bool* skip);
   Result<void> ReadClips(pugi::xml_node root);
@@ -144,7 +151,19 @@ Result<void> AnimationReader::ReadNodes(pugi::xml_node root) {
   return {};
 }
 
-Result<SourceData> AnimationReader::ReadSource(pugi::xml_node input, bool names) {
+// An OUTPUT source's numbers move into the first channel that reads them
+// (each channel usually has its own sources, so nothing is copied); a later
+// read of the same source copies them back from that channel, which may be
+// the one being read.
+void AnimationReader::Restore(SourceData* d, const ColladaChannel& current) const {
+  if (d->taken_by < 0) return;
+  const auto i = static_cast<size_t>(d->taken_by);
+  d->numbers = i < out_.channels.size() ? out_.channels[i].values : current.values;
+  d->taken_by = -1;
+}
+
+Result<SourceData*> AnimationReader::ReadSource(pugi::xml_node input, bool names,
+                                                const ColladaChannel& current) {
   const std::string semantic = Attr(input, "semantic");
   const std::string url = Attr(input, "source");
   const pugi::xml_node source = ById(url);
@@ -163,7 +182,8 @@ Result<SourceData> AnimationReader::ReadSource(pugi::xml_node input, bool names)
   }
   if (auto hit = sources_[names].find(source.internal_object()); hit != sources_[names].end()) {
     if (auto charged = Charge(hit->second, accessor); !charged) return Fail(charged.error());
-    return hit->second;
+    Restore(&hit->second, current);
+    return &hit->second;
   }
   SourceData d;
   const std::string array_url = Attr(accessor, "source");
@@ -211,7 +231,10 @@ Result<SourceData> AnimationReader::ReadSource(pugi::xml_node input, bool names)
   if (names) {
     name_tokens = Tokens(text);
   } else {
-    ReadNumberList(text, &list);
+    // The array's count attribute, when it is right, saves regrowing.
+    int64_t declared = 0;
+    if (!ax::ParseInt64(Attr(d.array, "count"), &declared)) declared = 0;
+    ReadNumberList(text, &list, static_cast<size_t>(std::max<int64_t>(declared, 0)));
   }
   const auto size =
       static_cast<int64_t>(names ? name_tokens.size() : list.values.size());
@@ -245,8 +268,7 @@ Result<SourceData> AnimationReader::ReadSource(pugi::xml_node input, bool names)
       d.numbers.assign(begin, begin + static_cast<ptrdiff_t>(n));
     }
   }
-  sources_[names].emplace(source.internal_object(), d);
-  return d;
+  return &sources_[names].emplace(source.internal_object(), std::move(d)).first->second;
 }
 
 Result<void> AnimationReader::Charge(const SourceData& d, pugi::xml_node accessor) {
@@ -463,8 +485,9 @@ Result<void> AnimationReader::ReadChannel(pugi::xml_node channel,
                           sampler));
     }
   }
-  auto input = ReadSource(inputs[0], false);
-  if (!input) return Fail(input.error());
+  auto read_input = ReadSource(inputs[0], false, c);
+  if (!read_input) return Fail(read_input.error());
+  const SourceData* input = *read_input;
   const int64_t keys = input->count;
   c.times_s.reserve(static_cast<size_t>(keys));
   for (int64_t k = 0; k < keys; ++k) {
@@ -488,8 +511,9 @@ Result<void> AnimationReader::ReadChannel(pugi::xml_node channel,
     }
     return {};
   };
-  auto output = ReadSource(inputs[1], false);
-  if (!output) return Fail(output.error());
+  auto read_output = ReadSource(inputs[1], false, c);
+  if (!read_output) return Fail(read_output.error());
+  SourceData* output = *read_output;
   if (auto r = check_count(*output, inputs[1]); !r) return Fail(r.error());
   if (output->stride != vc) {
     return Fail(ErrorAt(ErrorCode::kParse,
@@ -499,11 +523,13 @@ Result<void> AnimationReader::ReadChannel(pugi::xml_node channel,
                         channel));
   }
   c.values = std::move(output->numbers);
+  output->taken_by = static_cast<int>(out_.channels.size());
 
   c.interpolations.assign(static_cast<size_t>(keys), ColladaInterpolation::kLinear);
   if (inputs[2]) {
-    auto interp = ReadSource(inputs[2], true);
-    if (!interp) return Fail(interp.error());
+    auto read_interp = ReadSource(inputs[2], true, c);
+    if (!read_interp) return Fail(read_interp.error());
+    const SourceData* interp = *read_interp;
     if (auto r = check_count(*interp, inputs[2]); !r) return Fail(r.error());
     for (int64_t k = 0; k < keys; ++k) {
       const std::string& name = interp->names[static_cast<size_t>(k * interp->stride)];
@@ -533,8 +559,9 @@ Result<void> AnimationReader::ReadChannel(pugi::xml_node channel,
   if (curved && inputs[3] && inputs[4]) {
     for (int side = 0; side < 2; ++side) {
       pugi::xml_node in = inputs[3 + side];
-      auto tangent = ReadSource(in, false);
-      if (!tangent) return Fail(tangent.error());
+      auto read_tangent = ReadSource(in, false, c);
+      if (!read_tangent) return Fail(read_tangent.error());
+      const SourceData* tangent = *read_tangent;
       if (auto r = check_count(*tangent, in); !r) return Fail(r.error());
       const bool one_d = tangent->stride == vc;
       if (!one_d && tangent->stride != 2 * vc) {

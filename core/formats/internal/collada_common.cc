@@ -85,7 +85,8 @@ bool ParseNumber(std::string_view token, double* value) {
   return ax::ParseFiniteDouble(token, value);
 }
 
-void ReadNumberList(std::string_view text, NumberList* out) {
+void ReadNumberList(std::string_view text, NumberList* out, size_t expected) {
+  out->values.reserve(out->values.size() + std::min(expected, text.size() / 2 + 1));
   const char* p = text.data();
   const char* const end = text.data() + text.size();
   while (p != end) {
@@ -250,7 +251,7 @@ Result<std::vector<double>> ElementNumbers(pugi::xml_node node, size_t expected,
                                            const std::string& file, std::string_view utf8) {
   std::string storage;
   NumberList list;
-  ReadNumberList(TextView(node, &storage), &list);
+  ReadNumberList(TextView(node, &storage), &list, expected);
   if (expected != 0 && list.values.size() != expected) {
     return Fail(At(ErrorCode::kParse,
                    "<" + std::string(LocalName(node)) + "> needs " + std::to_string(expected) +

@@ -64,7 +64,10 @@ struct NumberList {
   std::vector<double> values;  // one per token
   std::vector<std::string_view> bad;
 };
-void ReadNumberList(std::string_view text, NumberList* out);
+// `expected` (e.g. a float_array's count attribute) only reserves room, at
+// most one number per two bytes of text; the count read is what the text
+// holds.
+void ReadNumberList(std::string_view text, NumberList* out, size_t expected = 0);
 // The first token of [first, first + count) that is not a number, or
 // nullopt when all are. The range must lie within list.values.
 std::optional<std::string_view> FirstBad(const NumberList& list, size_t first, size_t count);

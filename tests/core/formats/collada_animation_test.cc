@@ -162,6 +162,45 @@ TEST(ColladaAnimationTest, MemberSelectorsPickTheElementValues) {
   EXPECT_NEAR((*partial)(2, 3), 3.0, 1e-12);
 }
 
+// Sources shared between inputs: each input still reads all of its numbers
+// (the reader moves an OUTPUT's numbers into its first channel and copies
+// them back for a later reader of the same source).
+TEST(ColladaAnimationTest, SharedSourcesReadTheSameNumbersForEveryInput) {
+  const std::string shared =
+      "<animation id=\"s\">" + FloatSource("times", "0 1 2", 3) +
+      FloatSource("values", "0.5 1.5 2.5", 3) + NameSource("interp", "LINEAR LINEAR BEZIER", 3) +
+      // Two channels share INPUT, OUTPUT and INTERPOLATION.
+      "<sampler id=\"s1\"><input semantic=\"INPUT\" source=\"#times\"/>"
+      "<input semantic=\"OUTPUT\" source=\"#values\"/>"
+      "<input semantic=\"INTERPOLATION\" source=\"#interp\"/></sampler>"
+      "<channel source=\"#s1\" target=\"n/t.X\"/><channel source=\"#s1\" target=\"n/t.Y\"/>"
+      // A third uses the same OUTPUT as its INPUT, its OUTPUT and both 1-D
+      // tangents.
+      "<sampler id=\"s2\"><input semantic=\"INPUT\" source=\"#values\"/>"
+      "<input semantic=\"OUTPUT\" source=\"#values\"/>"
+      "<input semantic=\"INTERPOLATION\" source=\"#interp\"/>"
+      "<input semantic=\"IN_TANGENT\" source=\"#values\"/>"
+      "<input semantic=\"OUT_TANGENT\" source=\"#values\"/></sampler>"
+      "<channel source=\"#s2\" target=\"n/t.Z\"/></animation>";
+  const ColladaAnimations a = Read(Doc(shared, kNode));
+  ASSERT_EQ(a.channels.size(), 3u);
+  for (const ColladaChannel& c : a.channels) {
+    SCOPED_TRACE(c.target);
+    EXPECT_EQ(c.values, (std::vector<double>{0.5, 1.5, 2.5}));
+  }
+  EXPECT_EQ(a.channels[0].times_s, (std::vector<double>{0, 1, 2}));
+  EXPECT_EQ(a.channels[1].times_s, (std::vector<double>{0, 1, 2}));
+  EXPECT_EQ(a.channels[2].times_s, (std::vector<double>{0.5, 1.5, 2.5}));
+  // 1-D tangents of channel 2 at key 1 (t 1.5, v 1.5, tangent 1.5): in
+  // ((0.5 + 2 * 1.5) / 3, 1.5 - 1.5), out ((2.5 + 2 * 1.5) / 3, 1.5 + 1.5).
+  const ColladaChannel& z = a.channels[2];
+  ASSERT_EQ(z.in_tangents.size(), 6u);
+  EXPECT_DOUBLE_EQ(z.in_tangents[2], 3.5 / 3.0);
+  EXPECT_DOUBLE_EQ(z.in_tangents[3], 0.0);
+  EXPECT_DOUBLE_EQ(z.out_tangents[2], 5.5 / 3.0);
+  EXPECT_DOUBLE_EQ(z.out_tangents[3], 3.0);
+}
+
 TEST(ColladaAnimationTest, WholeValueTargetsNeedTheElementStride) {
   // A whole matrix (16 values per key, row-major) and a whole translate.
   const std::string anims =
