@@ -70,7 +70,7 @@ class AnimationReader {
   const std::string& file_;
   std::string_view utf8_;  // the document as UTF-8
   const LineIndex& lines_;
-  const std::unordered_map<std::string, pugi::xml_node>& ids_;
+  const IdIndex& ids_;
   ColladaAnimationOptions options_;
   ColladaAnimations out_;
   // <node> and transform elements -> (node index, element index or -1).
@@ -87,6 +87,15 @@ class AnimationReader {
 };
 
 pugi::xml_node AnimationReader::ById(std::string_view url) const { return ByUrl(ids_, url); }
+
+// COLLADA puts <node>s in <library_visual_scenes> and <library_nodes>;
+// the other libraries (geometry, animations, controllers, images, ...) are
+// most of a document's elements and hold none.
+bool HoldsNoNodes(pugi::xml_node library) {
+  const std::string_view name = LocalName(library);
+  return name.substr(0, 8) == "library_" && name != "library_visual_scenes" &&
+         name != "library_nodes";
+}
 
 Result<void> AnimationReader::ReadNodes(pugi::xml_node root) {
   // Iterative pre-order walk: parents come before children.
@@ -140,7 +149,7 @@ Result<void> AnimationReader::ReadNodes(pugi::xml_node root) {
       }
       out_.nodes.push_back(std::move(node));
     }
-    if (n.first_child()) {
+    if (n.first_child() && !(n.parent() == root && HoldsNoNodes(n))) {
       n = n.first_child();
       continue;
     }
@@ -423,6 +432,13 @@ Result<void> AnimationReader::ResolveTarget(pugi::xml_node channel, ColladaChann
     n = found;
   }
   const auto e = node_index_.find(n.internal_object());
+  if (e == node_index_.end() && IsTransformElement(n) && Is(n.parent(), "node")) {
+    Note("channel " + Quoted(target) + " (line " + std::to_string(c->line) +
+         ") animates a node outside <library_visual_scenes> and <library_nodes>, where "
+         "COLLADA puts nodes; kept out of the channels");
+    *skip = true;
+    return {};
+  }
   if (e == node_index_.end() || e->second.second < 0) {
     Note("channel " + Quoted(target) + " (line " + std::to_string(c->line) +
          ") animates a <" + std::string(LocalName(n)) +

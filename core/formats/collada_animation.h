@@ -113,7 +113,8 @@ struct ColladaTransformElement {
   int64_t line = 0;
 };
 
-// A <node> of the document (every one, in document order).
+// A <node> of the document: every one in <library_visual_scenes> and
+// <library_nodes> (where COLLADA puts them), in document order.
 struct ColladaNode {
   std::string id, sid, name;  // as written, "" when absent
   // The enclosing <node> element's index, -1 at the top of a visual scene

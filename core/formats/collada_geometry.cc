@@ -128,7 +128,7 @@ class GeometryReader {
   const ParsedDocument& doc_;
   const std::string& file_;
   std::string_view utf8_;  // the document as UTF-8
-  const std::unordered_map<std::string, pugi::xml_node>& ids_;
+  const IdIndex& ids_;
   const ColladaSkeleton& skeleton_;
   ColladaGeometryOptions options_;
   ColladaGeometry out_;

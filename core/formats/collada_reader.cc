@@ -85,7 +85,7 @@ class Reader {
   const ParsedDocument& doc_;
   const std::string& file_;
   std::string_view utf8_;  // the document as UTF-8
-  const std::unordered_map<std::string, pugi::xml_node>& ids_;
+  const IdIndex& ids_;
   ColladaReadOptions options_;
   ColladaSkeleton out_;
   std::vector<SceneNode> scene_;

@@ -291,7 +291,7 @@ Result<Mat4> NodeLocalMatrix(pugi::xml_node node, const std::string& file,
 }
 
 Result<pugi::xml_node> InstancedVisualScene(
-    pugi::xml_node root, const std::unordered_map<std::string, pugi::xml_node>& ids,
+    pugi::xml_node root, const IdIndex& ids,
     const std::string& file, std::string_view utf8, bool* instanced) {
   const pugi::xml_node instance = Child(Child(root, "scene"), "instance_visual_scene");
   *instanced = static_cast<bool>(instance);
@@ -403,21 +403,24 @@ Result<Header> ReadHeader(pugi::xml_node root, const std::string& file,
   return out;
 }
 
-pugi::xml_node ByUrl(const std::unordered_map<std::string, pugi::xml_node>& ids,
+pugi::xml_node ByUrl(const IdIndex& ids,
                      std::string_view url) {
   url = ax::TrimXmlSpace(url);
   if (url.size() < 2 || url[0] != '#') return {};
-  const auto it = ids.find(std::string(url.substr(1)));
+  const auto it = ids.find(url.substr(1));
   return it == ids.end() ? pugi::xml_node() : it->second;
 }
 
-std::unordered_map<std::string, pugi::xml_node> IndexIds(pugi::xml_node root) {
-  std::unordered_map<std::string, pugi::xml_node> ids;
+IdIndex IndexIds(pugi::xml_node root) {
+  IdIndex ids;
   pugi::xml_node n = root;
   while (n) {
-    if (n.type() == pugi::node_element) {
-      const char* id = n.attribute("id").value();
-      if (*id != '\0') ids.emplace(id, n);
+    for (pugi::xml_attribute a = n.first_attribute(); a; a = a.next_attribute()) {
+      const char* name = a.name();
+      if (name[0] == 'i' && name[1] == 'd' && name[2] == '\0') {
+        if (*a.value() != '\0') ids.emplace(a.value(), n);
+        break;
+      }
     }
     if (n.first_child()) {
       n = n.first_child();

@@ -131,13 +131,17 @@ struct Header {
 Result<Header> ReadHeader(pugi::xml_node root, const std::string& file,
                           std::string_view utf8, std::vector<std::string>* notes);
 
+// Elements by id attribute. The keys view the document's attribute values:
+// valid while the document lives.
+using IdIndex = std::unordered_map<std::string_view, pugi::xml_node>;
+
 // Every element with an id attribute, first one wins (iterative: deep
 // documents do not overflow the stack).
-std::unordered_map<std::string, pugi::xml_node> IndexIds(pugi::xml_node root);
+IdIndex IndexIds(pugi::xml_node root);
 
 // The element a "#id" URL names in `ids` (IndexIds), or a null node for a
 // URL that is not a local "#id" or names nothing.
-pugi::xml_node ByUrl(const std::unordered_map<std::string, pugi::xml_node>& ids,
+pugi::xml_node ByUrl(const IdIndex& ids,
                      std::string_view url);
 
 // The <visual_scene> that <scene><instance_visual_scene url> names, or the
@@ -145,7 +149,7 @@ pugi::xml_node ByUrl(const std::unordered_map<std::string, pugi::xml_node>& ids,
 // then false); a null node when the document has none. A url naming no
 // <visual_scene> is a located kParse error.
 Result<pugi::xml_node> InstancedVisualScene(
-    pugi::xml_node root, const std::unordered_map<std::string, pugi::xml_node>& ids,
+    pugi::xml_node root, const IdIndex& ids,
     const std::string& file, std::string_view utf8, bool* instanced);
 
 // 1-based line of a byte offset, O(log lines) after one scan.
@@ -177,7 +181,7 @@ struct ParsedDocument {
   pugi::xml_node root;        // <COLLADA>
   Header header;
   std::vector<std::string> header_notes;  // ReadHeader's notes
-  std::unordered_map<std::string, pugi::xml_node> ids;  // IndexIds(root)
+  IdIndex ids;  // IndexIds(root)
 
   // The line index of utf8, built on first use (safe from several threads).
   const LineIndex& lines() const;

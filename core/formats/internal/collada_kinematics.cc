@@ -58,7 +58,7 @@ struct ModelJoint {
 class KinematicsReader {
  public:
   KinematicsReader(pugi::xml_node root,
-                   const std::unordered_map<std::string, pugi::xml_node>& ids,
+                   const IdIndex& ids,
                    const std::string& file, std::string_view utf8,
                    const ColladaReadOptions& options, ColladaSkeleton* out)
       : root_(root), ids_(ids), file_(file), utf8_(utf8), options_(options), out_(out) {}
@@ -90,7 +90,7 @@ class KinematicsReader {
   Result<void> Finish();
 
   pugi::xml_node root_;
-  const std::unordered_map<std::string, pugi::xml_node>& ids_;
+  const IdIndex& ids_;
   const std::string& file_;
   std::string_view utf8_;
   const ColladaReadOptions& options_;
@@ -795,7 +795,7 @@ bool HasKinematicsModel(pugi::xml_node root) {
 }
 
 Result<void> ReadKinematicsSkeleton(pugi::xml_node root,
-                                    const std::unordered_map<std::string, pugi::xml_node>& ids,
+                                    const IdIndex& ids,
                                     const std::string& file, std::string_view utf8,
                                     const ColladaReadOptions& options, ColladaSkeleton* out) {
   KinematicsReader reader(root, ids, file, utf8, options, out);

@@ -13,6 +13,7 @@
 #include <pugixml.hpp>
 
 #include "core/formats/collada_reader.h"
+#include "core/formats/internal/collada_common.h"
 #include "core/result.h"
 
 namespace pb::collada_internal {
@@ -25,7 +26,7 @@ bool HasKinematicsModel(pugi::xml_node root);
 // out->kinematic_axes and out->notes. out's header fields (unit_m,
 // document_to_model) must be set already. `ids` is IndexIds(root).
 Result<void> ReadKinematicsSkeleton(
-    pugi::xml_node root, const std::unordered_map<std::string, pugi::xml_node>& ids,
+    pugi::xml_node root, const IdIndex& ids,
     const std::string& file, std::string_view utf8, const ColladaReadOptions& options,
     ColladaSkeleton* out);
 

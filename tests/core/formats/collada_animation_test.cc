@@ -201,6 +201,24 @@ TEST(ColladaAnimationTest, SharedSourcesReadTheSameNumbersForEveryInput) {
   EXPECT_DOUBLE_EQ(z.out_tangents[3], 3.0);
 }
 
+// Nodes live in visual scenes and <library_nodes>; the reader does not walk
+// the other libraries, and a channel of a node misplaced there says so.
+TEST(ColladaAnimationTest, NodesOutsideTheirLibrariesAreNotRead) {
+  const std::string odd =
+      "<library_geometries><geometry id=\"g\"><node id=\"odd\">"
+      "<translate sid=\"t\">0 0 0</translate></node></geometry></library_geometries>";
+  const std::string doc =
+      Doc(Anim("a", "odd/t.X", "0 1", "0 1", 2, 1, "LINEAR LINEAR"), kNode, odd);
+  const ColladaAnimations a = Read(doc);
+  EXPECT_TRUE(a.channels.empty());
+  ASSERT_EQ(a.nodes.size(), 1u);
+  EXPECT_EQ(a.nodes[0].id, "n");
+  ASSERT_FALSE(a.notes.empty());
+  EXPECT_NE(a.notes.back().find("outside <library_visual_scenes> and <library_nodes>"),
+            std::string::npos)
+      << a.notes.back();
+}
+
 TEST(ColladaAnimationTest, WholeValueTargetsNeedTheElementStride) {
   // A whole matrix (16 values per key, row-major) and a whole translate.
   const std::string anims =
