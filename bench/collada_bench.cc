@@ -20,10 +20,13 @@
 //    - pugixml: xml_document::load_buffer with the options and encoding our
 //      reader passes (anvil_internal::kParseOptions, encoding_utf8): the
 //      floor that any pugixml-based reader stands on.
+//    - pugixml + numbers: the same parse, then std::from_chars of every
+//      number of every <float_array> into a vector: the floor of any
+//      pugixml-based importer that converts the numbers it returns.
 //    - ours, skeleton: ReadColladaSkeleton(bytes).
-//    - ours, skeleton + animations: ReadColladaSkeleton(bytes), then
-//      ReadColladaAnimations(bytes) (the two readers each parse the
-//      document; that is what a caller wanting both does today).
+//    - ours, skeleton + animations: ColladaDocument::Parse of a copy of the
+//      bytes (the copy is timed: the document owns its text), then
+//      ReadColladaSkeleton and ReadColladaAnimations of that one document.
 //    - assimp import: Assimp::Importer::ReadFileFromMemory(bytes, flags 0,
 //      hint "dae") with AI_CONFIG_IMPORT_NO_SKELETON_MESHES = true (assimp
 //      otherwise adds a mesh to scenes without one; we build no mesh), all
@@ -44,6 +47,10 @@
 //    document or exporter and freeing what the call returned are not timed.
 //    One untimed run first, then runs until at least --min-runs (default 5)
 //    and --min-time seconds (default 1) in all; the median counts.
+//    Freed memory stays in the process (mallopt: no mmap'd chunks, no trim)
+//    for every case alike, so that a run reuses warm pages: on these VMs a
+//    first touch of a fresh page costs up to ~10 us, and without this the
+//    same 21 MB parse took 6 ms or 59 ms depending on where glibc put it.
 // 3. The same calls as Google Benchmark cases BM_Collada/<input>/<what>
 //    with manual time (the same steady_clock span), unless --no-gbench;
 //    then the Markdown tables to FILE (or stdout).
@@ -55,9 +62,13 @@
 #include <benchmark/benchmark.h>
 #include <pugixml.hpp>
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <array>
+#include <charconv>
 #include <chrono>
+#include <cstring>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -81,6 +92,7 @@
 #include "core/animation/key_pose_track.h"
 #include "core/animation/pose.h"
 #include "core/formats/collada_animation.h"
+#include "core/formats/collada_document.h"
 #include "core/formats/collada_reader.h"
 #include "core/formats/collada_writer.h"
 // The parse options our COLLADA readers hand to pugixml, so that the bare
@@ -187,10 +199,19 @@ bool ParseOptions(int argc, char** argv, Options* options) {
 // Inputs
 
 // What is measured, in table order.
-enum Op { kPugixml, kOursSkeleton, kOursAll, kAssimpImport, kOursExport, kAssimpExport, kOps };
-constexpr std::array<const char*, kOps> kOpIds = {"pugixml_parse", "ours_skeleton",
-                                                  "ours_skeleton_animations", "assimp_import",
-                                                  "ours_export", "assimp_export"};
+enum Op {
+  kPugixml,
+  kPugixmlNumbers,
+  kOursSkeleton,
+  kOursAll,
+  kAssimpImport,
+  kOursExport,
+  kAssimpExport,
+  kOps
+};
+constexpr std::array<const char*, kOps> kOpIds = {
+    "pugixml_parse", "pugixml_parse_numbers", "ours_skeleton", "ours_skeleton_animations",
+    "assimp_import", "ours_export",           "assimp_export"};
 
 struct Timing {
   bool measured = false;
@@ -375,6 +396,55 @@ double TimePugixml(const Input& in) {
   return Seconds(t1 - t0);
 }
 
+// Every number of every <float_array>, by std::from_chars (tokens split on
+// XML whitespace), into one vector per array; the count of numbers read.
+size_t ConvertFloatArrays(const pugi::xml_document& doc) {
+  size_t numbers = 0;
+  std::vector<double> values;
+  // Every element, in document order (no XPath: the floor stays a floor).
+  const pugi::xml_node root = doc.document_element();
+  for (pugi::xml_node n = root; n;) {
+    if (n.first_child()) {
+      n = n.first_child();
+    } else {
+      while (n && n != root && !n.next_sibling()) n = n.parent();
+      n = n && n != root ? n.next_sibling() : pugi::xml_node();
+    }
+    if (!n || std::strcmp(n.name(), "float_array") != 0) continue;
+    const std::string_view text = n.child_value();
+    values.clear();
+    values.reserve(text.size() / 8);
+    const char* p = text.data();
+    const char* const end = p + text.size();
+    while (p != end) {
+      if (*p == ' ' || *p == '\n' || *p == '\t' || *p == '\r') {
+        ++p;
+        continue;
+      }
+      double v = 0.0;
+      const auto [stop, ec] = std::from_chars(p, end, v);
+      if (ec != std::errc()) break;
+      values.push_back(v);
+      p = stop;
+    }
+    numbers += values.size();
+  }
+  return numbers;
+}
+
+double TimePugixmlNumbers(const Input& in) {
+  pugi::xml_document doc;
+  const Steady::time_point t0 = Steady::now();
+  const pugi::xml_parse_result parsed =
+      doc.load_buffer(in.bytes.data(), in.bytes.size(), anvil_internal::kParseOptions,
+                      pugi::encoding_utf8);
+  const size_t numbers = parsed ? ConvertFloatArrays(doc) : 0;
+  const Steady::time_point t1 = Steady::now();
+  if (!parsed) Die(in.name + ": pugixml: " + parsed.description());
+  if (numbers == 0 && in.our_keys > 0) Die(in.name + ": no <float_array> number read");
+  return Seconds(t1 - t0);
+}
+
 double TimeOursSkeleton(const Input& in) {
   const Steady::time_point t0 = Steady::now();
   Result<ColladaSkeleton> s = ReadColladaSkeleton(in.bytes, in.name);
@@ -385,8 +455,10 @@ double TimeOursSkeleton(const Input& in) {
 
 double TimeOursAll(const Input& in) {
   const Steady::time_point t0 = Steady::now();
-  Result<ColladaSkeleton> s = ReadColladaSkeleton(in.bytes, in.name);
-  Result<ColladaAnimations> a = ReadColladaAnimations(in.bytes, in.name);
+  Result<ColladaDocument> doc = ColladaDocument::Parse(in.bytes, in.name);
+  if (!doc) Die(in.name + ": ColladaDocument::Parse: " + doc.error().ToString());
+  Result<ColladaSkeleton> s = ReadColladaSkeleton(*doc);
+  Result<ColladaAnimations> a = ReadColladaAnimations(*doc);
   const Steady::time_point t1 = Steady::now();
   if (!s || !a || a->channels.size() != in.our_channels) {
     Die(in.name + ": our skeleton + animation import changed");
@@ -424,6 +496,7 @@ double TimeAssimpExport(const Input& in) {
 double TimeOnce(Op op, const Input& in) {
   switch (op) {
     case kPugixml: return TimePugixml(in);
+    case kPugixmlNumbers: return TimePugixmlNumbers(in);
     case kOursSkeleton: return TimeOursSkeleton(in);
     case kOursAll: return TimeOursAll(in);
     case kAssimpImport: return TimeAssimpImport(in);
@@ -516,8 +589,11 @@ void WriteMarkdown(const Report& r, const std::vector<Input>& inputs, std::ostre
   out << ". Each case is one call timed with steady_clock on bytes already in memory: "
          "pugixml is `xml_document::load_buffer` with our readers' parse options "
          "(`parse_default | parse_declaration | parse_comments | parse_pi | parse_doctype`, "
-         "encoding_utf8); *skeleton* is `ReadColladaSkeleton`; *skeleton + animations* is "
-         "`ReadColladaSkeleton` then `ReadColladaAnimations` (each parses the document); "
+         "encoding_utf8); *pugixml + numbers* is that parse, then `std::from_chars` of every "
+         "number of every `<float_array>` into a vector (the floor of a pugixml-based importer "
+         "that converts the numbers it returns); *skeleton* is `ReadColladaSkeleton`; "
+         "*skeleton + animations* is `ColladaDocument::Parse` of a copy of the bytes (timed), "
+         "then `ReadColladaSkeleton` and `ReadColladaAnimations` of that one document; "
          "assimp is `Importer::ReadFileFromMemory(bytes, 0, \"dae\")`, postprocessing flags 0, "
          "property `AI_CONFIG_IMPORT_NO_SKELETON_MESHES` = true (else assimp adds a mesh to "
          "scenes without one), everything else default. assimp always reads geometry, "
@@ -525,22 +601,24 @@ void WriteMarkdown(const Report& r, const std::vector<Input>& inputs, std::ostre
          "our skeleton + animations import, on which the targets are judged. One untimed run, "
          "then at least "
       << r.options.min_runs << " runs and " << Fixed(r.options.min_time_s, 1)
-      << " s per case; medians. MB/s is input bytes per second.\n\n";
+      << " s per case; medians. Freed memory stays in the process for every case alike "
+         "(`mallopt`: no mmap'd chunks, no trimming), so runs reuse warm pages. MB/s is input "
+         "bytes per second.\n\n";
 
   out << "| input | bytes | our joints / channels / keys | assimp nodes / meshes / channels / "
-         "keys | pugixml parse, ms (MB/s) | ours: skeleton, ms (MB/s) | ours: skeleton + "
-         "animations, ms (MB/s) | assimp import, ms (MB/s) |\n"
-      << "|---|---:|---:|---:|---:|---:|---:|---:|\n";
+         "keys | pugixml parse, ms (MB/s) | pugixml + numbers, ms (MB/s) | ours: skeleton, ms "
+         "(MB/s) | ours: skeleton + animations, ms (MB/s) | assimp import, ms (MB/s) |\n"
+      << "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const Input& in : inputs) {
     out << "| " << in.name << " | " << WithThousands(in.bytes.size()) << " | ";
     if (!in.skipped.empty()) {
-      out << "skipped: " << in.skipped << " | | | | | |\n";
+      out << "skipped: " << in.skipped << " | | | | | | |\n";
       continue;
     }
     out << in.our_joints << " / " << in.our_channels << " / " << WithThousands(in.our_keys)
         << " | " << in.assimp_nodes << " / " << in.assimp_meshes << " / " << in.assimp_channels
         << " / " << WithThousands(in.assimp_keys);
-    for (Op op : {kPugixml, kOursSkeleton, kOursAll, kAssimpImport}) {
+    for (Op op : {kPugixml, kPugixmlNumbers, kOursSkeleton, kOursAll, kAssimpImport}) {
       const Timing& t = in.timings[op];
       out << " | " << Ms(t.median_s) << " (" << MbPerS(in.bytes.size(), t.median_s) << ")";
     }
@@ -549,15 +627,16 @@ void WriteMarkdown(const Report& r, const std::vector<Input>& inputs, std::ostre
 
   out << "\nRatios of the medians. Speed multiple: assimp's time ÷ ours (issue target ≥ "
       << Fixed(kTargetAssimpMultiple, 0) << "×). Against pugixml: our time ÷ pugixml's (target ≤ "
-      << Fixed(kTargetPugixmlRatio, 0) << "×). The Google Benchmark columns are its means of "
-         "the same calls (manual time), pugixml / skeleton / skeleton + animations / assimp, "
-         "ms.\n\n"
+      << Fixed(kTargetPugixmlRatio, 0) << "×); the floor column is pugixml + numbers ÷ "
+         "pugixml, what converting the numbers alone adds. The Google Benchmark columns are "
+         "its means of the same calls (manual time), pugixml / pugixml + numbers / skeleton / "
+         "skeleton + animations / assimp, ms.\n\n"
       << "| input | skeleton: × assimp speed | skeleton + animations: × assimp speed (≥ 5×) | "
-         "skeleton ÷ pugixml | skeleton + animations ÷ pugixml (≤ 2×) | Google Benchmark "
-         "mean, ms |\n"
-      << "|---|---:|---:|---:|---:|---:|\n";
+         "skeleton ÷ pugixml | floor: pugixml + numbers ÷ pugixml | skeleton + animations ÷ "
+         "pugixml (≤ 2×) | Google Benchmark mean, ms |\n"
+      << "|---|---:|---:|---:|---:|---:|---:|\n";
   int measured = 0, met_multiple_all = 0, met_pugixml_all = 0, met_multiple_skel = 0,
-      met_pugixml_skel = 0;
+      met_pugixml_skel = 0, floor_above_target = 0;
   double worst_multiple_all = 1e300, worst_multiple_skel = 1e300, worst_pugixml_all = 0.0,
          worst_pugixml_skel = 0.0;
   std::string worst_multiple_all_at, worst_pugixml_all_at, worst_multiple_skel_at,
@@ -570,7 +649,9 @@ void WriteMarkdown(const Report& r, const std::vector<Input>& inputs, std::ostre
     const double assimp = in.timings[kAssimpImport].median_s;
     const double m_skel = assimp / skel, m_all = assimp / all;
     const double p_skel = skel / pugi, p_all = all / pugi;
+    const double p_floor = in.timings[kPugixmlNumbers].median_s / pugi;
     ++measured;
+    floor_above_target += p_floor > kTargetPugixmlRatio;
     met_multiple_skel += m_skel >= kTargetAssimpMultiple;
     met_multiple_all += m_all >= kTargetAssimpMultiple;
     met_pugixml_skel += p_skel <= kTargetPugixmlRatio;
@@ -586,9 +667,10 @@ void WriteMarkdown(const Report& r, const std::vector<Input>& inputs, std::ostre
     keep(p_skel > worst_pugixml_skel, p_skel, &worst_pugixml_skel, &worst_pugixml_skel_at);
     out << "| " << in.name << " | " << Fixed(m_skel, 1) << "× | " << Fixed(m_all, 1) << "× "
         << verdict(m_all >= kTargetAssimpMultiple) << " | " << Fixed(p_skel, 2) << "× | "
-        << Fixed(p_all, 2) << "× " << verdict(p_all <= kTargetPugixmlRatio) << " | ";
+        << Fixed(p_floor, 2) << "× | " << Fixed(p_all, 2) << "× "
+        << verdict(p_all <= kTargetPugixmlRatio) << " | ";
     bool first = true;
-    for (Op op : {kPugixml, kOursSkeleton, kOursAll, kAssimpImport}) {
+    for (Op op : {kPugixml, kPugixmlNumbers, kOursSkeleton, kOursAll, kAssimpImport}) {
       out << (first ? "" : " / ")
           << (in.gbench_s[op] ? Ms(*in.gbench_s[op]) : std::string("—"));
       first = false;
@@ -650,11 +732,16 @@ void WriteMarkdown(const Report& r, const std::vector<Input>& inputs, std::ostre
       << ", highest " << Fixed(worst_pugixml_all, 2) << "× (" << worst_pugixml_all_at << "); "
       << verdict(met_pugixml_all == measured) << ". The skeleton import alone: "
       << count(met_pugixml_skel) << ", highest " << Fixed(worst_pugixml_skel, 2) << "× ("
-      << worst_pugixml_skel_at << ").\n";
+      << worst_pugixml_skel_at << "). On " << count(floor_above_target)
+      << ", converting the numbers alone (the floor column) already takes pugixml's parse "
+         "past 2×.\n";
 }
 
 int Main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);  // takes the --benchmark_* flags
+  // Warm pages for every case alike (see the header).
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   Options options;
   if (!ParseOptions(argc, argv, &options)) return 2;
 
