@@ -1,7 +1,10 @@
 // tests/fuzz/collada_reader_fuzz.cc: libFuzzer target for the COLLADA
 // skeleton reader (core/formats/collada_reader.h), the animation reader
 // (core/formats/collada_animation.h) and the geometry reader
-// (core/formats/collada_geometry.h), fed from memory.
+// (core/formats/collada_geometry.h), fed from memory. The input is parsed
+// once into a ColladaDocument (core/formats/collada_document.h), as
+// callers that want several readers do, and every read below is of that
+// document; a parse that fails must fail as the readers fail on the bytes.
 //
 // Any input may fail, but never crash or hang; an error names the file and
 // its line (or byte offset) lies within the input. Whatever reads must be a
@@ -41,6 +44,7 @@
 #include <cmath>
 
 #include "core/formats/collada_animation.h"
+#include "core/formats/collada_document.h"
 #include "core/formats/collada_geometry.h"
 #include "core/formats/collada_reader.h"
 #include "core/skeleton/skeleton_builder.h"
@@ -242,7 +246,8 @@ void CheckGeometry(const pb::ColladaGeometry& g, const pb::ColladaSkeleton& s) {
   }
 }
 
-void RunGeometry(std::string_view bytes, const pb::ColladaSkeleton& s) {
+void RunGeometry(const pb::ColladaDocument& doc, std::string_view bytes,
+                 const pb::ColladaSkeleton& s) {
   pb::ColladaGeometryOptions options;
   options.max_scene_nodes = 20'000;
   options.max_vertices = 1'000'000;
@@ -250,7 +255,7 @@ void RunGeometry(std::string_view bytes, const pb::ColladaSkeleton& s) {
   options.max_indices = 10'000'000;
   options.max_meshes = 10'000;
   options.max_groups = 100'000;
-  auto g = pb::ReadColladaGeometry(bytes, "fuzz.dae", s, options);
+  auto g = pb::ReadColladaGeometry(doc, s, options);
   if (!g) {
     CheckError(g.error(), bytes);
     return;
@@ -262,42 +267,52 @@ void RunGeometry(std::string_view bytes, const pb::ColladaSkeleton& s) {
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string_view bytes(reinterpret_cast<const char*>(data), size);
+  auto parsed = pb::ColladaDocument::Parse(std::string(bytes), "fuzz.dae");
+  if (!parsed) {
+    CheckError(parsed.error(), bytes);
+    // The readers' own parse gives the same error (it is the same code;
+    // this checks that nothing but the parse failed).
+    auto direct = pb::ReadColladaSkeleton(bytes, "fuzz.dae");
+    if (direct || direct.error().ToString() != parsed.error().ToString()) std::abort();
+    return 0;
+  }
+  const pb::ColladaDocument& doc = *parsed;
   pb::ColladaReadOptions options;
   options.max_scene_nodes = 20'000;
   options.max_skin_joints = 20'000;
   pb::ColladaAnimationOptions animation_options;
   animation_options.max_channels = 10'000;
   animation_options.max_keys = 2'000'000;
-  auto animations = pb::ReadColladaAnimations(bytes, "fuzz.dae", animation_options);
+  auto animations = pb::ReadColladaAnimations(doc, animation_options);
   if (!animations) {
     CheckError(animations.error(), bytes);
   } else {
     CheckAnimations(*animations);
   }
-  RunGeometry(bytes, pb::ColladaSkeleton{});
-  // The kinematics models on their own, whatever the visual scene holds.
-  // Without a model the read fails at once, after a parse that costs.
-  if (bytes.find("kinematics_model") != std::string_view::npos) {
+  RunGeometry(doc, bytes, pb::ColladaSkeleton{});
+  // The kinematics models on their own, whatever the visual scene holds
+  // (without a model, a kNotFound error at once).
+  {
     pb::ColladaReadOptions kinematics = options;
     kinematics.source = pb::ColladaSkeletonSource::kKinematicsModels;
-    auto model = pb::ReadColladaSkeleton(bytes, "fuzz.dae", kinematics);
+    auto model = pb::ReadColladaSkeleton(doc, kinematics);
     if (!model) {
       CheckError(model.error(), bytes);
     } else {
       CheckSkeleton(*model);
     }
   }
-  auto scene = pb::ReadColladaSkeleton(bytes, "fuzz.dae", options);
+  auto scene = pb::ReadColladaSkeleton(doc, options);
   if (!scene) {
     CheckError(scene.error(), bytes);
     return 0;
   }
   CheckSkeleton(*scene);
-  RunGeometry(bytes, *scene);
+  RunGeometry(doc, bytes, *scene);
   if (animations) CheckPoses(*scene, *animations, bytes);
   pb::ColladaReadOptions bind = options;
   bind.rest_pose = pb::ColladaRestPose::kBindPose;
-  auto bound = pb::ReadColladaSkeleton(bytes, "fuzz.dae", bind);
+  auto bound = pb::ReadColladaSkeleton(doc, bind);
   if (!bound) {
     CheckError(bound.error(), bytes);
     return 0;
