@@ -636,7 +636,7 @@ void WriteMarkdown(const Report& r, const std::vector<Input>& inputs, std::ostre
          "pugixml (≤ 2×) | Google Benchmark mean, ms |\n"
       << "|---|---:|---:|---:|---:|---:|---:|\n";
   int measured = 0, met_multiple_all = 0, met_pugixml_all = 0, met_multiple_skel = 0,
-      met_pugixml_skel = 0, floor_above_target = 0;
+      met_pugixml_skel = 0, floor_above_target = 0, floor_below_multiple = 0;
   double worst_multiple_all = 1e300, worst_multiple_skel = 1e300, worst_pugixml_all = 0.0,
          worst_pugixml_skel = 0.0;
   std::string worst_multiple_all_at, worst_pugixml_all_at, worst_multiple_skel_at,
@@ -652,6 +652,7 @@ void WriteMarkdown(const Report& r, const std::vector<Input>& inputs, std::ostre
     const double p_floor = in.timings[kPugixmlNumbers].median_s / pugi;
     ++measured;
     floor_above_target += p_floor > kTargetPugixmlRatio;
+    floor_below_multiple += assimp / in.timings[kPugixmlNumbers].median_s < kTargetAssimpMultiple;
     met_multiple_skel += m_skel >= kTargetAssimpMultiple;
     met_multiple_all += m_all >= kTargetAssimpMultiple;
     met_pugixml_skel += p_skel <= kTargetPugixmlRatio;
@@ -727,7 +728,8 @@ void WriteMarkdown(const Report& r, const std::vector<Input>& inputs, std::ostre
       << Fixed(worst_multiple_all, 1) << "× (" << worst_multiple_all_at << "); "
       << verdict(met_multiple_all == measured) << ". The skeleton import alone: "
       << count(met_multiple_skel) << ", lowest " << Fixed(worst_multiple_skel, 1) << "× ("
-      << worst_multiple_skel_at << ").\n"
+      << worst_multiple_skel_at << "). On " << count(floor_below_multiple)
+      << ", even the floor (pugixml + numbers) is less than 5× faster than assimp.\n"
       << "- import within 2× of pugixml's bare parse: met on " << count(met_pugixml_all)
       << ", highest " << Fixed(worst_pugixml_all, 2) << "× (" << worst_pugixml_all_at << "); "
       << verdict(met_pugixml_all == measured) << ". The skeleton import alone: "
@@ -817,17 +819,8 @@ int Main(int argc, char** argv) {
   benchmark::Shutdown();
 
   report.load_after = LoadAverage();
-  if (options.markdown.empty()) {
-    WriteMarkdown(report, inputs, std::cout);
-  } else {
-    std::ofstream out(options.markdown);
-    WriteMarkdown(report, inputs, out);
-    if (!out) {
-      std::cerr << "pb_collada_bench: cannot write " << options.markdown << "\n";
-      return 1;
-    }
-  }
-  return 0;
+  return WriteMarkdownTo(options.markdown, "pb_collada_bench",
+                         [&](std::ostream& out) { WriteMarkdown(report, inputs, out); });
 }
 
 }  // namespace

@@ -711,17 +711,8 @@ int Main(int argc, char** argv) {
   benchmark::Shutdown();
 
   report.load_after = LoadAverage();
-  if (options.markdown.empty()) {
-    WriteMarkdown(report, std::cout);
-  } else {
-    std::ofstream out(options.markdown);
-    WriteMarkdown(report, out);
-    if (!out) {
-      std::cerr << "pb_kinematics_bench: cannot write " << options.markdown << "\n";
-      return 1;
-    }
-  }
-  return 0;
+  return WriteMarkdownTo(options.markdown, "pb_kinematics_bench",
+                         [&](std::ostream& out) { WriteMarkdown(report, out); });
 }
 
 }  // namespace

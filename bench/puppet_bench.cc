@@ -935,17 +935,8 @@ int Main(int argc, char** argv) {
   benchmark::Shutdown();
 
   report.load_after = LoadAverage();
-  if (options.markdown.empty()) {
-    WriteMarkdown(report, s, std::cout);
-  } else {
-    std::ofstream out(options.markdown);
-    WriteMarkdown(report, s, out);
-    if (!out) {
-      std::cerr << "pb_puppet_bench: cannot write " << options.markdown << "\n";
-      return 1;
-    }
-  }
-  return 0;
+  return WriteMarkdownTo(options.markdown, "pb_puppet_bench",
+                         [&](std::ostream& out) { WriteMarkdown(report, s, out); });
 }
 
 }  // namespace

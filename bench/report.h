@@ -10,6 +10,8 @@
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
+#include <functional>
+#include <iostream>
 #include <map>
 #include <sstream>
 #include <string>
@@ -98,6 +100,24 @@ inline std::string LoadAverage() {
   std::string a, b, c;
   in >> a >> b >> c;
   return a + " / " + b + " / " + c;
+}
+
+// The benches' last step: `write` the Markdown to stdout when `path` is
+// empty, else to the file at `path`. Returns main()'s exit code: 1, after
+// "<bench>: cannot write <path>" on stderr, when the file cannot be written.
+inline int WriteMarkdownTo(const std::string& path, const char* bench,
+                           const std::function<void(std::ostream&)>& write) {
+  if (path.empty()) {
+    write(std::cout);
+    return 0;
+  }
+  std::ofstream out(path);
+  write(out);
+  if (!out) {
+    std::cerr << bench << ": cannot write " << path << "\n";
+    return 1;
+  }
+  return 0;
 }
 
 }  // namespace pb::bench
