@@ -38,8 +38,9 @@
 #include "core/formats/collada_reader.h"
 #include "core/formats/collada_writer.h"
 #include "core/skeleton/default_humanoid.h"
-#include "tests/helpers/gtest_math.h"
+#include "tests/helpers/assimp_child.h"
 #include "tests/helpers/collada_files.h"
+#include "tests/helpers/gtest_math.h"
 #include "tests/helpers/test_data.h"
 
 namespace pb {
@@ -68,60 +69,29 @@ void Collect(const aiNode* n, const aiMatrix4x4& parent_world, int parent, int* 
   for (unsigned i = 0; i < n->mNumChildren; ++i) Collect(n->mChildren[i], world, index, counter, out);
 }
 
-// Imports `path` with assimp in a child process, so that a crash or a hang
-// (60 s) in assimp fails one file, not the whole test program.
+// Imports `path` with assimp in a child process (tests/helpers/assimp_child.h).
 AssimpScene ImportInChild(const std::string& path) {
   AssimpScene result;
-  int fds[2];
-  if (pipe(fds) != 0) {
-    result.failure = "pipe() failed";
+  const testing::ChildImport child =
+      testing::ImportInChild(path, [](const aiScene& scene, FILE* out) {
+        const aiMatrix4x4& r = scene.mRootNode->mTransformation;
+        std::fprintf(out, "R\t%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n",
+                     static_cast<double>(r.a1), static_cast<double>(r.a2),
+                     static_cast<double>(r.a3), static_cast<double>(r.b1),
+                     static_cast<double>(r.b2), static_cast<double>(r.b3),
+                     static_cast<double>(r.c1), static_cast<double>(r.c2),
+                     static_cast<double>(r.c3));
+        int counter = 0;
+        Collect(scene.mRootNode, aiMatrix4x4(), -1, &counter, out);
+      });
+  if (!child.failure.empty()) {
+    result.failure = child.failure;
     return result;
   }
-  std::fflush(nullptr);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    close(fds[0]);
-    alarm(60);
-    FILE* out = fdopen(fds[1], "w");
-    Assimp::Importer importer;
-    const aiScene* scene = importer.ReadFile(path, 0);
-    if (scene == nullptr || scene->mRootNode == nullptr) {
-      std::fprintf(out, "E\t%s\n", importer.GetErrorString());
-    } else {
-      const aiMatrix4x4& r = scene->mRootNode->mTransformation;
-      std::fprintf(out, "R\t%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n",
-                   static_cast<double>(r.a1), static_cast<double>(r.a2),
-                   static_cast<double>(r.a3), static_cast<double>(r.b1),
-                   static_cast<double>(r.b2), static_cast<double>(r.b3),
-                   static_cast<double>(r.c1), static_cast<double>(r.c2),
-                   static_cast<double>(r.c3));
-      int counter = 0;
-      Collect(scene->mRootNode, aiMatrix4x4(), -1, &counter, out);
-    }
-    std::fclose(out);
-    _exit(0);
-  }
-  close(fds[1]);
-  std::string text;
-  char buffer[4096];
-  ssize_t got = 0;
-  while ((got = read(fds[0], buffer, sizeof buffer)) > 0) {
-    text.append(buffer, static_cast<size_t>(got));
-  }
-  close(fds[0]);
-  int status = 0;
-  waitpid(pid, &status, 0);
-  if (WIFSIGNALED(status)) {
-    result.failure = "assimp died of signal " + std::to_string(WTERMSIG(status));
-    return result;
-  }
+  const std::string& text = child.text;
   std::istringstream lines(text);
   std::string line;
   while (std::getline(lines, line)) {
-    if (line.rfind("E\t", 0) == 0) {
-      result.failure = "assimp: " + line.substr(2);
-      return result;
-    }
     if (line.rfind("R\t", 0) == 0) {
       std::istringstream in(line.substr(2));
       for (int r = 0; r < 3; ++r) {

@@ -43,6 +43,7 @@
 
 #include "core/formats/collada_geometry.h"
 #include "core/io/file.h"
+#include "tests/helpers/assimp_child.h"
 #include "tests/helpers/collada_files.h"
 #include "tests/helpers/test_data.h"
 
@@ -118,52 +119,22 @@ void Collect(const aiScene* scene, const aiNode* n, const aiMatrix4x4& parent_wo
   for (unsigned i = 0; i < n->mNumChildren; ++i) Collect(scene, n->mChildren[i], world, out);
 }
 
-// As collada_assimp_test.cc: a crash or a hang (60 s) fails one file only.
+// Imports `path` with assimp in a child process (tests/helpers/assimp_child.h).
 AssimpResult ImportInChild(const std::string& path) {
   AssimpResult result;
-  int fds[2];
-  if (pipe(fds) != 0) {
-    result.failure = "pipe() failed";
+  const testing::ChildImport child =
+      testing::ImportInChild(path, [](const aiScene& scene, FILE* out) {
+        Collect(&scene, scene.mRootNode, aiMatrix4x4(), out);
+        std::fprintf(out, "D\n");
+      });
+  if (!child.failure.empty()) {
+    result.failure = child.failure;
     return result;
   }
-  std::fflush(nullptr);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    close(fds[0]);
-    alarm(60);
-    FILE* out = fdopen(fds[1], "w");
-    Assimp::Importer importer;
-    const aiScene* scene = importer.ReadFile(path, 0);
-    if (scene == nullptr || scene->mRootNode == nullptr) {
-      std::fprintf(out, "E\t%s\n", importer.GetErrorString());
-    } else {
-      Collect(scene, scene->mRootNode, aiMatrix4x4(), out);
-      std::fprintf(out, "D\n");
-    }
-    std::fclose(out);
-    _exit(0);
-  }
-  close(fds[1]);
-  std::string text;
-  char buffer[4096];
-  ssize_t got = 0;
-  while ((got = read(fds[0], buffer, sizeof buffer)) > 0) {
-    text.append(buffer, static_cast<size_t>(got));
-  }
-  close(fds[0]);
-  int status = 0;
-  waitpid(pid, &status, 0);
-  if (WIFSIGNALED(status)) {
-    result.failure = "assimp died of signal " + std::to_string(WTERMSIG(status));
-    return result;
-  }
+  const std::string& text = child.text;
   std::istringstream lines(text);
   std::string line;
   while (std::getline(lines, line)) {
-    if (line.rfind("E\t", 0) == 0) {
-      result.failure = "assimp: " + line.substr(2);
-      return result;
-    }
     if (line == "D") result.ok = true;
     if (line.rfind("M\t", 0) != 0) continue;
     std::istringstream in(line.substr(2));
