@@ -633,20 +633,10 @@ Result<void> Reader::BuildJoints(pugi::xml_node root, pugi::xml_node scene) {
                      scene_[static_cast<size_t>(scene_of_joint[j])].node));
     }
   }
-  std::vector<Mat3> rotation(count);
-  std::vector<Transform> rest(count);
+  std::vector<int> parents(count);
+  for (size_t j = 0; j < count; ++j) parents[j] = out_.joints[j].parent;
+  const std::vector<Transform> rest = RigidRests(world, parents);
   for (size_t j = 0; j < count; ++j) {
-    rotation[j] = NearestRotation(world[j].topLeftCorner<3, 3>());
-    const Vec3 position = world[j].topRightCorner<3, 1>();
-    const int parent = out_.joints[j].parent;
-    if (parent < 0) {
-      rest[j] = Transform{position, ToQuat(rotation[j])};
-    } else {
-      const auto p = static_cast<size_t>(parent);
-      const Mat3 rp_t = rotation[p].transpose();
-      rest[j] = Transform{rp_t * (position - world[p].topRightCorner<3, 1>()),
-                          ToQuat(rp_t * rotation[j])};
-    }
     if (!rest[j].translation_m.allFinite() || !rest[j].rotation.coeffs().allFinite()) {
       const ColladaJoint& joint = out_.joints[j];
       const SceneNode& sn = scene_[static_cast<size_t>(scene_of_joint[j])];

@@ -158,6 +158,25 @@ Quat ToQuat(const Mat3& rotation) {
   return Canonicalize(q);
 }
 
+std::vector<Transform> RigidRests(const std::vector<Mat4>& world,
+                                  const std::vector<int>& parent) {
+  std::vector<Mat3> rotation(world.size());
+  std::vector<Transform> rest(world.size());
+  for (size_t j = 0; j < world.size(); ++j) {
+    rotation[j] = NearestRotation(world[j].topLeftCorner<3, 3>());
+    const Vec3 position = world[j].topRightCorner<3, 1>();
+    if (parent[j] < 0) {
+      rest[j] = Transform{position, ToQuat(rotation[j])};
+    } else {
+      const auto p = static_cast<size_t>(parent[j]);
+      const Mat3 rp_t = rotation[p].transpose();
+      rest[j] = Transform{rp_t * (position - world[p].topRightCorner<3, 1>()),
+                          ToQuat(rp_t * rotation[j])};
+    }
+  }
+  return rest;
+}
+
 size_t TransformValueCount(std::string_view n) {
   if (n == "translate" || n == "scale") return 3;
   if (n == "rotate") return 4;

@@ -26,6 +26,7 @@
 
 #include "core/formats/collada_reader.h"
 #include "core/math/quat.h"
+#include "core/math/transform.h"
 #include "core/result.h"
 
 namespace pb::collada_internal {
@@ -81,6 +82,14 @@ Mat4 RowMajor4x4(const double* v);
 Mat3 NearestRotation(const Mat3& linear);
 // A canonical unit quaternion of a rotation matrix.
 Quat ToQuat(const Mat3& rotation);
+
+// Rigid rest transforms of joints from their model-space world matrices
+// (parents before children; parent -1 for a root): each joint's rotation is
+// the nearest rotation to its world linear part; a root's rest is its world
+// place, a child's is relative to its parent's rigid frame. The caller
+// checks the results are finite.
+std::vector<Transform> RigidRests(const std::vector<Mat4>& world,
+                                  const std::vector<int>& parent);
 
 // How many numbers a transform element holds (translate 3, rotate 4,
 // scale 3, matrix 16, lookat 9, skew 7); 0 for any other element name.

@@ -692,8 +692,8 @@ Result<void> KinematicsReader::Finish() {
     used.insert(name);
     names[j] = name;
   }
-  std::vector<Mat3> rotation(joints_.size());
-  std::vector<Transform> rest(joints_.size());
+  std::vector<Mat4> world(joints_.size());
+  std::vector<int> parents(joints_.size());
   for (size_t j = 0; j < joints_.size(); ++j) {
     const KJoint& k = joints_[j];
     ColladaJoint c;
@@ -711,17 +711,11 @@ Result<void> KinematicsReader::Finish() {
                      k.element));
     }
     c.model_position_m = c.model_matrix.topRightCorner<3, 1>();
-    rotation[j] = NearestRotation(c.model_matrix.topLeftCorner<3, 3>());
-    if (k.parent < 0) {
-      rest[j] = Transform{c.model_position_m, ToQuat(rotation[j])};
-    } else {
-      const auto p = static_cast<size_t>(k.parent);
-      const Mat3 rp_t = rotation[p].transpose();
-      rest[j] = Transform{rp_t * (c.model_position_m - out_->joints[p].model_position_m),
-                          ToQuat(rp_t * rotation[j])};
-    }
+    world[j] = c.model_matrix;
+    parents[j] = k.parent;
     out_->joints.push_back(std::move(c));
   }
+  const std::vector<Transform> rest = RigidRests(world, parents);
   std::vector<std::vector<size_t>> children(joints_.size());
   for (size_t j = 0; j < joints_.size(); ++j) {
     if (joints_[j].parent >= 0) children[static_cast<size_t>(joints_[j].parent)].push_back(j);
