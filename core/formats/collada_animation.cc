@@ -434,8 +434,8 @@ Result<void> AnimationReader::ResolveTarget(pugi::xml_node channel, ColladaChann
   const auto e = node_index_.find(n.internal_object());
   if (e == node_index_.end() && IsTransformElement(n) && Is(n.parent(), "node")) {
     Note("channel " + Quoted(target) + " (line " + std::to_string(c->line) +
-         ") animates a node outside <library_visual_scenes> and <library_nodes>, where "
-         "COLLADA puts nodes; kept out of the channels");
+         ") animates a node inside another library than <library_visual_scenes> and "
+         "<library_nodes>, where COLLADA puts nodes; kept out of the channels");
     *skip = true;
     return {};
   }
@@ -538,6 +538,8 @@ Result<void> AnimationReader::ReadChannel(pugi::xml_node channel,
                             std::to_string(output->stride),
                         channel));
   }
+  // From here on this channel is always pushed (every later failure fails
+  // the whole read), so taken_by names it; Restore relies on that.
   c.values = std::move(output->numbers);
   output->taken_by = static_cast<int>(out_.channels.size());
 

@@ -113,8 +113,11 @@ struct ColladaTransformElement {
   int64_t line = 0;
 };
 
-// A <node> of the document: every one in <library_visual_scenes> and
-// <library_nodes> (where COLLADA puts them), in document order.
+// A <node> of the document, in document order: every one except those
+// inside another library than <library_visual_scenes> and <library_nodes>
+// (COLLADA puts nodes in those two; geometry, animation, controller, ...
+// libraries are not walked, so a misplaced node there is neither read nor
+// an error).
 struct ColladaNode {
   std::string id, sid, name;  // as written, "" when absent
   // The enclosing <node> element's index, -1 at the top of a visual scene

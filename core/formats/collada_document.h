@@ -17,8 +17,10 @@
 // unsupported version, a bad <unit> or <up_axis>, a .zae archive
 // (kUnsupported; the CLI extracts the document, core reads no zip).
 //
-// Ownership: the document owns its text and its parse. Thread safety: a
-// const document may be read by several readers on several threads at once.
+// Ownership: the document owns its text and its parse; a moved-from
+// document holds neither and may only be assigned to or destroyed. Thread
+// safety: a const document may be read by several readers on several
+// threads at once.
 #pragma once
 
 #include <memory>

@@ -4,7 +4,8 @@
 // (core/formats/collada_geometry.h), fed from memory. The input is parsed
 // once into a ColladaDocument (core/formats/collada_document.h), as
 // callers that want several readers do, and every read below is of that
-// document; a parse that fails must fail as the readers fail on the bytes.
+// document; a parse that fails must fail as the readers fail on the bytes,
+// and the skeleton read from the bytes must be the document's.
 //
 // Any input may fail, but never crash or hang; an error names the file and
 // its line (or byte offset) lies within the input. Whatever reads must be a
@@ -303,6 +304,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }
   }
   auto scene = pb::ReadColladaSkeleton(doc, options);
+  // The byte path (its own private parse) gives the same skeleton or error.
+  {
+    auto direct = pb::ReadColladaSkeleton(bytes, "fuzz.dae", options);
+    if (direct.has_value() != scene.has_value()) std::abort();
+    if (!direct && direct.error().ToString() != scene.error().ToString()) std::abort();
+    if (direct && (direct->joints.size() != scene->joints.size() ||
+                   direct->notes != scene->notes)) {
+      std::abort();
+    }
+  }
   if (!scene) {
     CheckError(scene.error(), bytes);
     return 0;

@@ -480,7 +480,10 @@ Result<void> ParseDocument(std::string_view bytes, ParsedDocument* out) {
   // be the text being decoded (out->storage, for owned text).
   std::string decoded;
   auto loaded = LoadDocument(bytes, out->file, &out->doc, &decoded, &out->utf8);
-  if (!loaded) return Fail(loaded.error());
+  if (!loaded) {
+    out->utf8 = {};  // it may view `decoded`, which dies here
+    return Fail(loaded.error());
+  }
   if (!decoded.empty() && out->utf8.data() == decoded.data()) {
     out->storage = std::move(decoded);
     out->utf8 = out->storage;

@@ -8,7 +8,9 @@
 // namespace prefixes, number lists, and the matrices of the six transform
 // elements. Messages are the ones users see; keep them stable.
 //
-// Thread safety: pure functions (LineIndex is a plain value).
+// Thread safety: pure functions (LineIndex is a plain value); a const
+// ParsedDocument may be read from several threads (its line index is built
+// once, under std::call_once).
 #pragma once
 
 #include <cstddef>

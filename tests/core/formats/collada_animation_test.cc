@@ -202,7 +202,8 @@ TEST(ColladaAnimationTest, SharedSourcesReadTheSameNumbersForEveryInput) {
 }
 
 // Nodes live in visual scenes and <library_nodes>; the reader does not walk
-// the other libraries, and a channel of a node misplaced there says so.
+// the other libraries (a broken node there is no error either), and a
+// channel of a node misplaced there says so.
 TEST(ColladaAnimationTest, NodesOutsideTheirLibrariesAreNotRead) {
   const std::string odd =
       "<library_geometries><geometry id=\"g\"><node id=\"odd\">"
@@ -214,7 +215,7 @@ TEST(ColladaAnimationTest, NodesOutsideTheirLibrariesAreNotRead) {
   ASSERT_EQ(a.nodes.size(), 1u);
   EXPECT_EQ(a.nodes[0].id, "n");
   ASSERT_FALSE(a.notes.empty());
-  EXPECT_NE(a.notes.back().find("outside <library_visual_scenes> and <library_nodes>"),
+  EXPECT_NE(a.notes.back().find("inside another library than <library_visual_scenes>"),
             std::string::npos)
       << a.notes.back();
 }
