@@ -20,9 +20,12 @@
 //    - pugixml: xml_document::load_buffer with the options and encoding our
 //      reader passes (anvil_internal::kParseOptions, encoding_utf8): the
 //      floor that any pugixml-based reader stands on.
-//    - pugixml + numbers: the same parse, then std::from_chars of every
-//      number of every <float_array> into a vector: the floor of any
-//      pugixml-based importer that converts the numbers it returns.
+//    - pugixml + numbers: the same parse, then std::from_chars of the
+//      numbers our skeleton + animations import reads, each once: every
+//      <float_array> in <library_animations> and every transform element in
+//      <library_visual_scenes> and <library_nodes> (ConvertImportedNumbers).
+//      The floor of a pugixml-based reader of that scope that converts the
+//      numbers it returns.
 //    - ours, skeleton: ReadColladaSkeleton(bytes).
 //    - ours, skeleton + animations: ColladaDocument::Parse of a copy of the
 //      bytes (the copy is timed: the document owns its text), then
@@ -230,6 +233,7 @@ struct Input {
   KeyPoseTrack track;
   ColladaExportOptions export_options;
   size_t our_joints = 0, our_channels = 0, our_keys = 0;
+  size_t floor_numbers = 0;  // what the floor converts (ConvertImportedNumbers)
   size_t assimp_nodes = 0, assimp_meshes = 0, assimp_channels = 0, assimp_keys = 0;
   std::unique_ptr<Assimp::Importer> importer;  // owns `scene`
   const aiScene* scene = nullptr;
@@ -284,6 +288,8 @@ Input GeneratedInput(int64_t keys) {
   return in;
 }
 
+size_t ConvertImportedNumbers(const pugi::xml_document& doc);
+
 // Reads each input once (untimed), checks that every reader takes it and
 // keeps what the export cases need.
 void Prepare(Input* in, bool assimp_exports) {
@@ -306,6 +312,15 @@ void Prepare(Input* in, bool assimp_exports) {
   in->our_joints = collada->joints.size();
   in->our_channels = animations->channels.size();
   for (const ColladaChannel& c : animations->channels) in->our_keys += c.times_s.size();
+  {
+    pugi::xml_document doc;
+    if (!doc.load_buffer(in->bytes.data(), in->bytes.size(), anvil_internal::kParseOptions,
+                         pugi::encoding_utf8)) {
+      in->skipped = "pugixml does not parse it";
+      return;
+    }
+    in->floor_numbers = ConvertImportedNumbers(doc);
+  }
 
   // The export's track: the imported animation sampled at kFps, one key per
   // sample (the rest pose alone without animation).
@@ -396,22 +411,16 @@ double TimePugixml(const Input& in) {
   return Seconds(t1 - t0);
 }
 
-// Every number of every <float_array>, by std::from_chars (tokens split on
-// XML whitespace), into one vector per array; the count of numbers read.
-size_t ConvertFloatArrays(const pugi::xml_document& doc) {
+// The numbers our skeleton + animations import converts, each once, by
+// std::from_chars (tokens split on XML whitespace) into one reused vector:
+// every <float_array> in <library_animations> and every transform element
+// (translate, rotate, scale, matrix, lookat, skew) in <library_visual_scenes>
+// and <library_nodes>. Geometry, skin weights and INV_BIND_MATRIX arrays are
+// left out, so the floor is if anything low. Returns how many were read.
+size_t ConvertImportedNumbers(const pugi::xml_document& doc) {
   size_t numbers = 0;
   std::vector<double> values;
-  // Every element, in document order (no XPath: the floor stays a floor).
-  const pugi::xml_node root = doc.document_element();
-  for (pugi::xml_node n = root; n;) {
-    if (n.first_child()) {
-      n = n.first_child();
-    } else {
-      while (n && n != root && !n.next_sibling()) n = n.parent();
-      n = n && n != root ? n.next_sibling() : pugi::xml_node();
-    }
-    if (!n || std::strcmp(n.name(), "float_array") != 0) continue;
-    const std::string_view text = n.child_value();
+  const auto convert = [&](std::string_view text) {
     values.clear();
     values.reserve(text.size() / 8);
     const char* p = text.data();
@@ -428,6 +437,29 @@ size_t ConvertFloatArrays(const pugi::xml_document& doc) {
       p = stop;
     }
     numbers += values.size();
+  };
+  const auto is_transform = [](const char* name) {
+    for (const char* t : {"translate", "rotate", "scale", "matrix", "lookat", "skew"}) {
+      if (std::strcmp(name, t) == 0) return true;
+    }
+    return false;
+  };
+  // Each library's elements in document order (no XPath: the floor stays a
+  // floor).
+  for (pugi::xml_node library : doc.document_element().children()) {
+    const std::string_view name = library.name();
+    const bool animations = name == "library_animations";
+    if (!animations && name != "library_visual_scenes" && name != "library_nodes") continue;
+    for (pugi::xml_node n = library.first_child(); n;) {
+      if (animations ? std::strcmp(n.name(), "float_array") == 0 : is_transform(n.name())) {
+        convert(n.child_value());
+      } else if (n.first_child()) {
+        n = n.first_child();
+        continue;
+      }
+      while (n && n != library && !n.next_sibling()) n = n.parent();
+      n = n && n != library ? n.next_sibling() : pugi::xml_node();
+    }
   }
   return numbers;
 }
@@ -438,10 +470,10 @@ double TimePugixmlNumbers(const Input& in) {
   const pugi::xml_parse_result parsed =
       doc.load_buffer(in.bytes.data(), in.bytes.size(), anvil_internal::kParseOptions,
                       pugi::encoding_utf8);
-  const size_t numbers = parsed ? ConvertFloatArrays(doc) : 0;
+  const size_t numbers = parsed ? ConvertImportedNumbers(doc) : 0;
   const Steady::time_point t1 = Steady::now();
   if (!parsed) Die(in.name + ": pugixml: " + parsed.description());
-  if (numbers == 0 && in.our_keys > 0) Die(in.name + ": no <float_array> number read");
+  if (numbers != in.floor_numbers) Die(in.name + ": the floor read another count of numbers");
   return Seconds(t1 - t0);
 }
 
@@ -589,9 +621,12 @@ void WriteMarkdown(const Report& r, const std::vector<Input>& inputs, std::ostre
   out << ". Each case is one call timed with steady_clock on bytes already in memory: "
          "pugixml is `xml_document::load_buffer` with our readers' parse options "
          "(`parse_default | parse_declaration | parse_comments | parse_pi | parse_doctype`, "
-         "encoding_utf8); *pugixml + numbers* is that parse, then `std::from_chars` of every "
-         "number of every `<float_array>` into a vector (the floor of a pugixml-based importer "
-         "that converts the numbers it returns); *skeleton* is `ReadColladaSkeleton`; "
+         "encoding_utf8); *pugixml + numbers* is that parse, then `std::from_chars` of the "
+         "numbers our skeleton + animations import reads, each once, into a vector: every "
+         "`<float_array>` of `<library_animations>` and every transform element of "
+         "`<library_visual_scenes>` and `<library_nodes>` (not geometry, skin weights or bind "
+         "matrices): the floor of a pugixml-based reader of that scope that converts the "
+         "numbers it returns; *skeleton* is `ReadColladaSkeleton`; "
          "*skeleton + animations* is `ColladaDocument::Parse` of a copy of the bytes (timed), "
          "then `ReadColladaSkeleton` and `ReadColladaAnimations` of that one document; "
          "assimp is `Importer::ReadFileFromMemory(bytes, 0, \"dae\")`, postprocessing flags 0, "
@@ -606,7 +641,7 @@ void WriteMarkdown(const Report& r, const std::vector<Input>& inputs, std::ostre
          "bytes per second.\n\n";
 
   out << "| input | bytes | our joints / channels / keys | assimp nodes / meshes / channels / "
-         "keys | pugixml parse, ms (MB/s) | pugixml + numbers, ms (MB/s) | ours: skeleton, ms "
+         "keys | pugixml parse, ms (MB/s) | pugixml + numbers: count, ms (MB/s) | ours: skeleton, ms "
          "(MB/s) | ours: skeleton + animations, ms (MB/s) | assimp import, ms (MB/s) |\n"
       << "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const Input& in : inputs) {
@@ -620,7 +655,8 @@ void WriteMarkdown(const Report& r, const std::vector<Input>& inputs, std::ostre
         << " / " << WithThousands(in.assimp_keys);
     for (Op op : {kPugixml, kPugixmlNumbers, kOursSkeleton, kOursAll, kAssimpImport}) {
       const Timing& t = in.timings[op];
-      out << " | " << Ms(t.median_s) << " (" << MbPerS(in.bytes.size(), t.median_s) << ")";
+      out << " | " << (op == kPugixmlNumbers ? WithThousands(in.floor_numbers) + ": " : "")
+          << Ms(t.median_s) << " (" << MbPerS(in.bytes.size(), t.median_s) << ")";
     }
     out << " |\n";
   }
