@@ -73,8 +73,13 @@ class AnimationReader {
   const IdIndex& ids_;
   ColladaAnimationOptions options_;
   ColladaAnimations out_;
-  // <node> and transform elements -> (node index, element index or -1).
-  std::unordered_map<const void*, std::pair<int, int>> node_index_;
+  // <node> element -> its index in out_.nodes.
+  std::unordered_map<const void*, int> node_index_;
+  // Transform element -> its index in its node's elements, for the nodes
+  // that channels target (filled on a node's first channel: most elements
+  // are never animated).
+  std::unordered_map<const void*, int> element_index_;
+  std::vector<bool> elements_indexed_;  // per node of out_.nodes
   // <animation> element -> the channels it holds, [first, last).
   std::unordered_map<const void*, std::pair<int, int>> animation_channels_;
   int64_t values_ = 0;  // source values stored, over every use of every source
@@ -111,7 +116,7 @@ Result<void> AnimationReader::ReadNodes(pugi::xml_node root) {
       if (Is(up, "node")) {
         const auto it = node_index_.find(up.internal_object());
         if (it != node_index_.end()) {
-          node.parent = it->second.first;
+          node.parent = it->second;
           node.in_visual_scene =
               out_.nodes[static_cast<size_t>(node.parent)].in_visual_scene;
         }
@@ -119,7 +124,7 @@ Result<void> AnimationReader::ReadNodes(pugi::xml_node root) {
         node.in_visual_scene = Is(up, "visual_scene");
       }
       const int index = static_cast<int>(out_.nodes.size());
-      node_index_[n.internal_object()] = {index, -1};
+      node_index_[n.internal_object()] = index;
       for (pugi::xml_node c = n.first_child(); c; c = c.next_sibling()) {
         if (!IsTransformElement(c)) continue;
         ColladaTransformElement e;
@@ -143,8 +148,6 @@ Result<void> AnimationReader::ReadNodes(pugi::xml_node root) {
                               c));
         }
         e.values = std::move(list.values);
-        node_index_[c.internal_object()] = {index,
-                                            static_cast<int>(node.elements.size())};
         node.elements.push_back(std::move(e));
       }
       out_.nodes.push_back(std::move(node));
@@ -431,23 +434,32 @@ Result<void> AnimationReader::ResolveTarget(pugi::xml_node channel, ColladaChann
     }
     n = found;
   }
-  const auto e = node_index_.find(n.internal_object());
-  if (e == node_index_.end() && IsTransformElement(n) && Is(n.parent(), "node")) {
+  const bool transform = IsTransformElement(n) && Is(n.parent(), "node");
+  const auto owner = transform ? node_index_.find(n.parent().internal_object()) : node_index_.end();
+  if (transform && owner == node_index_.end()) {
     Note("channel " + Quoted(target) + " (line " + std::to_string(c->line) +
          ") animates a node inside another library than <library_visual_scenes> and "
          "<library_nodes>, where COLLADA puts nodes; kept out of the channels");
     *skip = true;
     return {};
   }
-  if (e == node_index_.end() || e->second.second < 0) {
+  if (owner == node_index_.end()) {
     Note("channel " + Quoted(target) + " (line " + std::to_string(c->line) +
          ") animates a <" + std::string(LocalName(n)) +
          ">, not a transform element of a node; kept out of the channels");
     *skip = true;
     return {};
   }
-  c->node = e->second.first;
-  c->element = e->second.second;
+  c->node = owner->second;
+  if (!elements_indexed_[static_cast<size_t>(c->node)]) {
+    // Numbered as ReadNodes numbered the node's elements.
+    int k = 0;
+    for (pugi::xml_node e = n.parent().first_child(); e; e = e.next_sibling()) {
+      if (IsTransformElement(e)) element_index_[e.internal_object()] = k++;
+    }
+    elements_indexed_[static_cast<size_t>(c->node)] = true;
+  }
+  c->element = element_index_.at(n.internal_object());
   const ColladaTransformElement& element =
       out_.nodes[static_cast<size_t>(c->node)].elements[static_cast<size_t>(c->element)];
   const std::string message = ParseSelector(selector, element.kind, element.values.size(),
@@ -742,6 +754,7 @@ Result<ColladaAnimations> AnimationReader::Run() {
   out_.up_axis = header.up_axis;
   out_.document_to_model = header.document_to_model;
   if (auto r = ReadNodes(root); !r) return Fail(r.error());
+  elements_indexed_.assign(out_.nodes.size(), false);
   for (pugi::xml_node lib = root.first_child(); lib; lib = lib.next_sibling()) {
     if (!Is(lib, "library_animations")) continue;
     for (pugi::xml_node a = lib.first_child(); a; a = a.next_sibling()) {
