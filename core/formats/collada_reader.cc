@@ -5,7 +5,6 @@
 #include <cstdint>
 #include <cstdio>
 #include <deque>
-#include <map>
 #include <numbers>
 #include <optional>
 #include <string>
@@ -105,9 +104,11 @@ class Reader {
   pugi::xml_node scene_node_;
   // Skin joint entries read so far, over all instanced skins.
   int64_t skin_joints_ = 0;
-  // FindBySid results by (start node, sid): a skin instanced many times
-  // resolves its names once.
-  mutable std::map<std::pair<const void*, std::string>, pugi::xml_node> sid_cache_;
+  // Per start node of FindBySid: each sid below it -> the first <node>
+  // with it in breadth-first order. One search per start, however many
+  // names a skin resolves there.
+  mutable std::unordered_map<const void*, std::unordered_map<std::string_view, pugi::xml_node>>
+      sid_index_;
   // Name attribute -> first scene node with it; built on first use.
   std::optional<std::unordered_map<std::string, int>> scene_by_name_;
 };
@@ -200,15 +201,22 @@ int Reader::InstanceOf(pugi::xml_node node) const {
 // (following <instance_node>s), as COLLADA resolves skin joints.
 pugi::xml_node Reader::FindBySid(pugi::xml_node start,
                                  std::string_view sid) const {
-  const auto key = std::make_pair(start.internal_object(), std::string(sid));
-  if (const auto it = sid_cache_.find(key); it != sid_cache_.end()) return it->second;
-  pugi::xml_node& found = sid_cache_[key];
+  auto [it, fresh] = sid_index_.try_emplace(start.internal_object());
+  auto& index = it->second;
+  if (!fresh) {
+    const auto hit = index.find(sid);
+    return hit == index.end() ? pugi::xml_node() : hit->second;
+  }
+  // The keys view attribute values, which live as long as the document.
   std::deque<pugi::xml_node> queue{start};
   std::unordered_set<const void*> seen{start.internal_object()};
   while (!queue.empty()) {
     const pugi::xml_node n = queue.front();
     queue.pop_front();
-    if (Is(n, "node") && n.attribute("sid").value() == sid) return found = n;
+    if (Is(n, "node")) {
+      const char* own = n.attribute("sid").value();
+      if (*own != '\0') index.emplace(own, n);  // the first in breadth-first order wins
+    }
     for (pugi::xml_node c = n.first_child(); c; c = c.next_sibling()) {
       pugi::xml_node next;
       if (Is(c, "node")) {
@@ -222,7 +230,8 @@ pugi::xml_node Reader::FindBySid(pugi::xml_node start,
       if (seen.insert(next.internal_object()).second) queue.push_back(next);
     }
   }
-  return found;
+  const auto hit = index.find(sid);
+  return hit == index.end() ? pugi::xml_node() : hit->second;
 }
 
 // "id/sid/sid" (a COLLADA 1.5 SIDREF): the element with the id, then each
