@@ -144,6 +144,13 @@ Mat4 RowMajor4x4(const double* v) {
 }
 
 Mat3 NearestRotation(const Mat3& linear) {
+  // Most joints are rigid: a rotation to rounding (columns orthonormal to
+  // 1e-14, det > 0) is its own polar factor to within ~1e-14, so the SVD
+  // (most of the cost of a joint) is skipped.
+  if ((linear.transpose() * linear - Mat3::Identity()).cwiseAbs().maxCoeff() < 1e-14 &&
+      linear.determinant() > 0.0) {
+    return linear;
+  }
   const Eigen::JacobiSVD<Mat3> svd(linear,
                                    Eigen::ComputeFullU | Eigen::ComputeFullV);
   Mat3 u = svd.matrixU();

@@ -20,6 +20,7 @@
 #include "cli/common.h"
 #include "core/animation/key_pose_track.h"
 #include "core/formats/collada_writer.h"
+#include "core/formats/internal/collada_common.h"
 #include "core/kinematics/forward_kinematics.h"
 #include "core/skeleton/default_humanoid.h"
 #include "core/skeleton/skeleton_builder.h"
@@ -80,6 +81,27 @@ std::string Joint(const std::string& id, const std::string& transforms,
                   const std::string& children = "") {
   return "<node id=\"" + id + "\" name=\"" + id + "\" sid=\"" + id +
          "\" type=\"JOINT\">" + transforms + children + "</node>";
+}
+
+// The nearest rotation: a rotation to rounding is returned as it is, a
+// rotation off by more than rounding, a scaled or a mirrored matrix goes
+// through the polar decomposition (orthonormal, det +1).
+TEST(ColladaReaderTest, NearestRotationIsOrthonormal) {
+  using collada_internal::NearestRotation;
+  const Eigen::Matrix3d r =
+      Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  EXPECT_EQ(NearestRotation(r), r);
+  Eigen::Matrix3d off = r;
+  off(0, 1) += 1e-9;
+  Eigen::Matrix3d mirrored = r;
+  mirrored.col(1) = -mirrored.col(1);
+  for (const Eigen::Matrix3d& m : {off, Eigen::Matrix3d(2.5 * r), mirrored}) {
+    const Eigen::Matrix3d n = NearestRotation(m);
+    EXPECT_LT((n.transpose() * n - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-14);
+    EXPECT_NEAR(n.determinant(), 1.0, 1e-14);
+  }
+  EXPECT_LT((NearestRotation(off) - r).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((NearestRotation(2.5 * r) - r).cwiseAbs().maxCoeff(), 1e-14);
 }
 
 TEST(ColladaReaderTest, MayaStackAppliesInDocumentOrder) {
