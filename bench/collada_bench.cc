@@ -101,6 +101,7 @@
 // The parse options our COLLADA readers hand to pugixml, so that the bare
 // parse measured here is exactly the one inside our import.
 #include "core/formats/internal/anvil_xml.h"
+#include "core/formats/internal/collada_common.h"
 #include "core/io/file.h"
 #include "core/math/quat.h"
 #include "core/skeleton/default_humanoid.h"
@@ -290,6 +291,13 @@ Input GeneratedInput(int64_t keys) {
 
 size_t ConvertImportedNumbers(const pugi::xml_document& doc);
 
+// pugixml's parse of the bytes as our readers parse them (their options,
+// UTF-8): the baseline case and the floor's first step.
+pugi::xml_parse_result ParseAsOurReaders(const Input& in, pugi::xml_document* doc) {
+  return doc->load_buffer(in.bytes.data(), in.bytes.size(), anvil_internal::kParseOptions,
+                          pugi::encoding_utf8);
+}
+
 // Reads each input once (untimed), checks that every reader takes it and
 // keeps what the export cases need.
 void Prepare(Input* in, bool assimp_exports) {
@@ -314,8 +322,7 @@ void Prepare(Input* in, bool assimp_exports) {
   for (const ColladaChannel& c : animations->channels) in->our_keys += c.times_s.size();
   {
     pugi::xml_document doc;
-    if (!doc.load_buffer(in->bytes.data(), in->bytes.size(), anvil_internal::kParseOptions,
-                         pugi::encoding_utf8)) {
+    if (!ParseAsOurReaders(*in, &doc)) {
       in->skipped = "pugixml does not parse it";
       return;
     }
@@ -403,9 +410,7 @@ void Prepare(Input* in, bool assimp_exports) {
 double TimePugixml(const Input& in) {
   pugi::xml_document doc;
   const Steady::time_point t0 = Steady::now();
-  const pugi::xml_parse_result parsed =
-      doc.load_buffer(in.bytes.data(), in.bytes.size(), anvil_internal::kParseOptions,
-                      pugi::encoding_utf8);
+  const pugi::xml_parse_result parsed = ParseAsOurReaders(in, &doc);
   const Steady::time_point t1 = Steady::now();
   if (!parsed) Die(in.name + ": pugixml: " + parsed.description());
   return Seconds(t1 - t0);
@@ -438,12 +443,6 @@ size_t ConvertImportedNumbers(const pugi::xml_document& doc) {
     }
     numbers += values.size();
   };
-  const auto is_transform = [](const char* name) {
-    for (const char* t : {"translate", "rotate", "scale", "matrix", "lookat", "skew"}) {
-      if (std::strcmp(name, t) == 0) return true;
-    }
-    return false;
-  };
   // Each library's elements in document order (no XPath: the floor stays a
   // floor).
   for (pugi::xml_node library : doc.document_element().children()) {
@@ -451,7 +450,8 @@ size_t ConvertImportedNumbers(const pugi::xml_document& doc) {
     const bool animations = name == "library_animations";
     if (!animations && name != "library_visual_scenes" && name != "library_nodes") continue;
     for (pugi::xml_node n = library.first_child(); n;) {
-      if (animations ? std::strcmp(n.name(), "float_array") == 0 : is_transform(n.name())) {
+      if (animations ? std::strcmp(n.name(), "float_array") == 0
+                     : collada_internal::TransformValueCount(n.name()) != 0) {
         convert(n.child_value());
       } else if (n.first_child()) {
         n = n.first_child();
@@ -467,9 +467,7 @@ size_t ConvertImportedNumbers(const pugi::xml_document& doc) {
 double TimePugixmlNumbers(const Input& in) {
   pugi::xml_document doc;
   const Steady::time_point t0 = Steady::now();
-  const pugi::xml_parse_result parsed =
-      doc.load_buffer(in.bytes.data(), in.bytes.size(), anvil_internal::kParseOptions,
-                      pugi::encoding_utf8);
+  const pugi::xml_parse_result parsed = ParseAsOurReaders(in, &doc);
   const size_t numbers = parsed ? ConvertImportedNumbers(doc) : 0;
   const Steady::time_point t1 = Steady::now();
   if (!parsed) Die(in.name + ": pugixml: " + parsed.description());
