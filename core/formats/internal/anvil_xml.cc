@@ -294,11 +294,59 @@ std::string EncodeFromUtf8(std::string_view utf8,
   return out;
 }
 
+namespace {
+
+Error TextError(std::string message, const std::string& file,
+                std::string_view utf8, size_t offset) {
+  Error e = FileError(ErrorCode::kParse, std::move(message), file,
+                      static_cast<int64_t>(offset));
+  LineColumnAt(utf8, static_cast<int64_t>(offset), &e.line, &e.column);
+  return e;
+}
+
+// XML allows only markup and white space outside the root element, and an
+// XML declaration only at the very start. pugixml skips such text and reads a
+// declaration anywhere. Either would change on a save: the text would be
+// gone, and a declaration moved to the start would then decide the encoding.
+// Text after the root is caught when it is the file's last character; text
+// hidden between two top-level nodes, or ending in '>', is not.
+Result<void> CheckOutsideRoot(const pugi::xml_document& doc,
+                              std::string_view utf8, const std::string& file) {
+  const size_t first = utf8.find_first_not_of(" \t\r\n");
+  if (first != std::string_view::npos && utf8[first] != '<') {
+    return tl::unexpected(TextError(
+        "text before the first element (XML allows only markup there)", file,
+        utf8, first));
+  }
+  for (pugi::xml_node n = doc.first_child(); n; n = n.next_sibling()) {
+    // A declaration's offset is that of its name, after "<?".
+    if (n.type() == pugi::node_declaration &&
+        (n != doc.first_child() || n.offset_debug() != 2)) {
+      const auto at = static_cast<size_t>(std::max<ptrdiff_t>(n.offset_debug() - 2, 0));
+      return tl::unexpected(TextError(
+          "the XML declaration <?xml ...?> is not at the start of the file", file,
+          utf8, at));
+    }
+  }
+  const size_t last = utf8.find_last_not_of(" \t\r\n");
+  if (last != std::string_view::npos && utf8[last] != '>') {
+    size_t start = last;
+    while (start > 0 && utf8[start - 1] != '>') --start;
+    start = utf8.find_first_not_of(" \t\r\n", start);
+    return tl::unexpected(TextError(
+        "text after the root element (XML allows only markup there)", file,
+        utf8, start));
+  }
+  return {};
+}
+
+}  // namespace
+
 Result<void> LoadUtf8(pugi::xml_document* doc, std::string_view utf8,
                       const std::string& file_for_errors) {
   const pugi::xml_parse_result parsed = doc->load_buffer(
       utf8.data(), utf8.size(), kParseOptions, pugi::encoding_utf8);
-  if (parsed) return {};
+  if (parsed) return CheckOutsideRoot(*doc, utf8, file_for_errors);
   Error e{ErrorCode::kParse,
           std::string("malformed XML: ") + parsed.description(),
           file_for_errors,

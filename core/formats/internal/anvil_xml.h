@@ -55,7 +55,9 @@ inline constexpr unsigned int kParseOptions =
     pugi::parse_pi | pugi::parse_doctype;
 
 // Parses `utf8` into `doc`; a failure becomes a kParse error with file,
-// line and column.
+// line and column. Text before the first element or at the very end, and an
+// XML declaration anywhere but at the start, are errors too (pugixml would
+// skip or accept them, and a save would not write them back as they were).
 Result<void> LoadUtf8(pugi::xml_document* doc, std::string_view utf8,
                       const std::string& file_for_errors);
 

@@ -438,6 +438,48 @@ TEST(AnvilAnnotation, ParseErrorsCarryLines) {
   EXPECT_EQ(missing.error().code, ErrorCode::kNotFound);
 }
 
+// pugixml skips text outside the root element and accepts an XML declaration
+// anywhere; a save would then drop the text, or move the declaration to the
+// front where it names the encoding. The fuzzer found both: a stray byte
+// before `<?xml ... encoding="UTF-7"?>` read as UTF-8 once, and the saved
+// copy then failed to read.
+TEST(AnvilAnnotation, OnlyMarkupMayStandOutsideTheRoot) {
+  const std::string body = "<annotation><body/></annotation>\n";
+  const std::string decl = "<?xml version=\"1.0\" encoding=\"UTF-7\"?>\n";
+  struct Case {
+    std::string bytes;
+    int64_t line, column;
+    const char* says;
+  };
+  const Case cases[] = {
+      {"\xFE" + decl + body, 1, 1, "text before the first element"},
+      {"\n  " + decl + body, 2, 3, "not at the start of the file"},
+      {"<!-- c -->\n" + decl + body, 2, 1, "not at the start of the file"},
+      {body + decl, 2, 1, "not at the start of the file"},
+      {body + "  junk\n", 2, 3, "text after the root element"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.bytes);
+    auto doc = AnvilAnnotation::Parse(c.bytes, "stray.anvil");
+    ASSERT_FALSE(doc.has_value());
+    EXPECT_EQ(doc.error().code, ErrorCode::kParse);
+    EXPECT_EQ(doc.error().file, "stray.anvil");
+    EXPECT_EQ(doc.error().line, c.line);
+    EXPECT_EQ(doc.error().column, c.column);
+    EXPECT_NE(doc.error().message.find(c.says), std::string::npos)
+        << doc.error().message;
+  }
+  // White space around the markup, a comment, and a declaration at the very
+  // start stay fine, and what reads saves to something that reads again.
+  for (const std::string& ok :
+       {body, "\n\n" + body + "\n\n",
+        "<?xml version=\"1.0\"?>\n<!-- c -->\n" + body + "<!-- d -->\n"}) {
+    auto doc = AnvilAnnotation::Parse(ok, "fine.anvil");
+    ASSERT_TRUE(doc.has_value()) << doc.error().ToString();
+    EXPECT_TRUE(AnvilAnnotation::Parse(doc->Serialize(), "again.anvil"));
+  }
+}
+
 // ---------------------------------------------------------------------------
 // Editing
 
