@@ -10,9 +10,18 @@
 #                               become unit tests)
 set -euo pipefail
 cd "$(dirname "$0")/.."
+run=()
 if [[ ${1:-} == --smoke ]]; then
   seconds=120
   mode=(-seed=1 -runs=20000)
+  # libFuzzer adds the values a target compares, pointers among them, to its
+  # dictionary, so with address randomization the same seed takes a
+  # different path on every run. Without it, the run repeats exactly.
+  if setarch "$(uname -m)" -R true 2>/dev/null; then
+    run=(setarch "$(uname -m)" -R)
+  else
+    echo "fuzz: setarch -R is not available; the smoke runs may differ between runs"
+  fi
 else
   seconds=${1:-20}
   mode=()
@@ -70,11 +79,18 @@ b = bundle(msg("s", "alive"), msg("si", "fseq", 2))
 open(sys.argv[1], "wb").write(a + b"\n--\n" + b)
 PY
 
+log="$corpus/log"
 for t in "${targets[@]}"; do
   echo "fuzz: $t for ${seconds}s"
   mkdir -p build-fuzz/artifacts
-  build-fuzz/tests/fuzz/"$t" "${mode[@]}" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
-    -artifact_prefix=build-fuzz/artifacts/"$t"- \
-    -print_final_stats=0 "$corpus/$t" 2>&1 | tail -n 2
+  if ! "${run[@]}" build-fuzz/tests/fuzz/"$t" "${mode[@]}" -max_total_time="$seconds" -timeout=10 \
+      -rss_limit_mb=2048 -artifact_prefix=build-fuzz/artifacts/"$t"- \
+      -print_final_stats=0 "$corpus/$t" >"$log" 2>&1; then
+    # The report, without the dictionary libFuzzer prints before it.
+    grep -v -e '^"' -e 'dictionary' "$log" | tail -n 40
+    echo "fuzz: $t failed; the input is in build-fuzz/artifacts/ (run the target on it to see the report)"
+    exit 1
+  fi
+  tail -n 2 "$log"
 done
 echo "fuzz: ${#targets[@]} targets ran without a crash"
