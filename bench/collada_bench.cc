@@ -20,8 +20,9 @@
 //    - pugixml: xml_document::load_buffer with the options and encoding our
 //      reader passes (anvil_internal::kParseOptions, encoding_utf8): the
 //      floor that any pugixml-based reader stands on.
-//    - pugixml + numbers: the same parse, then std::from_chars of the
-//      numbers our skeleton + animations import reads, each once: every
+//    - pugixml + numbers: the same parse, then our readers' exact number
+//      conversion of the numbers our skeleton + animations import reads,
+//      each once: every
 //      <float_array> in <library_animations> and every transform element in
 //      <library_visual_scenes> and <library_nodes> (ConvertImportedNumbers).
 //      The floor of a pugixml-based reader of that scope that converts the
@@ -69,7 +70,6 @@
 
 #include <algorithm>
 #include <array>
-#include <charconv>
 #include <chrono>
 #include <cstring>
 #include <cmath>
@@ -416,32 +416,21 @@ double TimePugixml(const Input& in) {
   return Seconds(t1 - t0);
 }
 
-// The numbers our skeleton + animations import converts, each once, by
-// std::from_chars (tokens split on XML whitespace) into one reused vector:
+// The numbers our skeleton + animations import converts, each once, by the
+// readers' own exact conversion (collada_internal::ReadNumberList: short
+// decimals directly, the rest by std::from_chars) into one reused list:
 // every <float_array> in <library_animations> and every transform element
 // (translate, rotate, scale, matrix, lookat, skew) in <library_visual_scenes>
 // and <library_nodes>. Geometry, skin weights and INV_BIND_MATRIX arrays are
 // left out, so the floor is if anything low. Returns how many were read.
 size_t ConvertImportedNumbers(const pugi::xml_document& doc) {
   size_t numbers = 0;
-  std::vector<double> values;
+  collada_internal::NumberList list;
   const auto convert = [&](std::string_view text) {
-    values.clear();
-    values.reserve(text.size() / 8);
-    const char* p = text.data();
-    const char* const end = p + text.size();
-    while (p != end) {
-      if (*p == ' ' || *p == '\n' || *p == '\t' || *p == '\r') {
-        ++p;
-        continue;
-      }
-      double v = 0.0;
-      const auto [stop, ec] = std::from_chars(p, end, v);
-      if (ec != std::errc()) break;
-      values.push_back(v);
-      p = stop;
-    }
-    numbers += values.size();
+    list.values.clear();
+    list.bad.clear();
+    collada_internal::ReadNumberList(text, &list);
+    numbers += list.values.size();
   };
   // Each library's elements in document order (no XPath: the floor stays a
   // floor).
@@ -619,7 +608,8 @@ void WriteMarkdown(const Report& r, const std::vector<Input>& inputs, std::ostre
   out << ". Each case is one call timed with steady_clock on bytes already in memory: "
          "pugixml is `xml_document::load_buffer` with our readers' parse options "
          "(`parse_default | parse_declaration | parse_comments | parse_pi | parse_doctype`, "
-         "encoding_utf8); *pugixml + numbers* is that parse, then `std::from_chars` of the "
+         "encoding_utf8); *pugixml + numbers* is that parse, then our readers' exact number "
+         "conversion (short decimals directly, the rest by `std::from_chars`) of the "
          "numbers our skeleton + animations import reads, each once, into a vector: every "
          "`<float_array>` of `<library_animations>` and every transform element of "
          "`<library_visual_scenes>` and `<library_nodes>` (not geometry, skin weights or bind "

@@ -17,9 +17,15 @@ namespace pb::collada_internal {
 namespace ax = anvil_internal;
 
 std::string_view LocalName(pugi::xml_node node) {
-  const std::string_view name = node.name();
-  const size_t colon = name.rfind(':');
-  return colon == std::string_view::npos ? name : name.substr(colon + 1);
+  // One pass for the length and the last ':' (every reader asks this of
+  // most elements it passes).
+  const char* const name = node.name();
+  const char* local = name;
+  const char* p = name;
+  for (; *p != '\0'; ++p) {
+    if (*p == ':') local = p + 1;
+  }
+  return {local, static_cast<size_t>(p - local)};
 }
 
 bool Is(pugi::xml_node node, std::string_view local_name) {
@@ -85,6 +91,54 @@ bool ParseNumber(std::string_view token, double* value) {
   return ax::ParseFiniteDouble(token, value);
 }
 
+namespace {
+
+// Powers of ten that a double holds exactly.
+constexpr double kExactPowersOfTen[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                        1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                        1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+
+// The common short decimal ("-0.906307", "12", "0.5") without from_chars,
+// to the same bit: digits [-]D+[.D+], ending at `end` or white space. Its
+// digits, as an integer w, and the count k of digits after the point give
+// the value w / 10^k. When w < 2^53 and k <= 22 both are exact doubles, and
+// one IEEE division rounds their quotient correctly (Clinger's fast path),
+// which is what from_chars returns. Anything else (an exponent, more
+// digits, no digit before or after the point, a following character) is
+// left to from_chars: false.
+bool ShortDecimal(const char* p, const char* end, double* value, const char** stop) {
+  if (p == end) return false;  // a lone '+'
+  const bool negative = *p == '-';
+  if (negative) ++p;
+  uint64_t w = 0;
+  const char* const first = p;
+  while (p != end && static_cast<unsigned>(*p - '0') < 10 && p - first < 16) {
+    w = 10 * w + static_cast<unsigned>(*p - '0');
+    ++p;
+  }
+  if (p == first) return false;
+  ptrdiff_t fraction = 0;
+  if (p != end && *p == '.') {
+    const char* const point = ++p;
+    while (p != end && static_cast<unsigned>(*p - '0') < 10 && p - first < 17) {
+      w = 10 * w + static_cast<unsigned>(*p - '0');
+      ++p;
+    }
+    fraction = p - point;
+    if (fraction == 0) return false;
+  }
+  // The loops stop after 16 digits in all, so a longer token does not end
+  // here and goes to from_chars; w cannot overflow.
+  if (p != end && !IsXmlSpace(*p)) return false;
+  if (w > (uint64_t{1} << 53)) return false;
+  const double magnitude = static_cast<double>(w) / kExactPowersOfTen[fraction];
+  *value = negative ? -magnitude : magnitude;
+  *stop = p;
+  return true;
+}
+
+}  // namespace
+
 void ReadNumberList(std::string_view text, NumberList* out, size_t expected) {
   out->values.reserve(out->values.size() + std::min(expected, text.size() / 2 + 1));
   const char* p = text.data();
@@ -100,6 +154,12 @@ void ReadNumberList(std::string_view text, NumberList* out, size_t expected) {
     // after one optional '+', when it is finite.
     const char* const start = p;
     double v = 0.0;
+    const char* short_stop = nullptr;
+    if (ShortDecimal(*p == '+' ? p + 1 : p, end, &v, &short_stop)) {
+      out->values.push_back(v);
+      p = short_stop;
+      continue;
+    }
     const auto [stop, ec] = std::from_chars(*p == '+' ? p + 1 : p, end, v);
     if (ec == std::errc() && (stop == end || IsXmlSpace(*stop)) && std::isfinite(v)) {
       out->values.push_back(v);
@@ -273,43 +333,64 @@ Error At(ErrorCode code, std::string message, const std::string& file,
   return ax::NodeError(code, std::move(message), file, utf8, node);
 }
 
-Result<std::vector<double>> ElementNumbers(pugi::xml_node node, size_t expected,
-                                           const std::string& file, std::string_view utf8) {
+namespace {
+
+// ElementNumbers into `list`, cleared first so that its room is reused.
+Result<void> ReadElementNumbers(pugi::xml_node node, size_t expected, NumberList* list,
+                                const std::string& file, std::string_view utf8) {
   std::string storage;
-  NumberList list;
-  ReadNumberList(TextView(node, &storage), &list, expected);
-  if (expected != 0 && list.values.size() != expected) {
+  list->values.clear();
+  list->bad.clear();
+  ReadNumberList(TextView(node, &storage), list, expected);
+  if (expected != 0 && list->values.size() != expected) {
     return Fail(At(ErrorCode::kParse,
                    "<" + std::string(LocalName(node)) + "> needs " + std::to_string(expected) +
-                       " numbers, has " + std::to_string(list.values.size()),
+                       " numbers, has " + std::to_string(list->values.size()),
                    file, utf8, node));
   }
-  if (!list.bad.empty()) {
+  if (!list->bad.empty()) {
     return Fail(At(ErrorCode::kParse,
-                   "<" + std::string(LocalName(node)) + ">: \"" + std::string(list.bad.front()) +
+                   "<" + std::string(LocalName(node)) + ">: \"" + std::string(list->bad.front()) +
                        "\" is not a finite number",
                    file, utf8, node));
   }
+  return {};
+}
+
+// ElementTransform with a list to read into (NodeLocalMatrix reuses one for
+// all of a node's elements).
+Result<Mat4> ElementTransformInto(pugi::xml_node e, NumberList* list, const std::string& file,
+                                  std::string_view utf8) {
+  const std::string_view name = LocalName(e);
+  const size_t count = TransformValueCount(name);
+  if (count == 0) return Mat4(Mat4::Identity());
+  if (auto r = ReadElementNumbers(e, count, list, file, utf8); !r) return Fail(r.error());
+  auto m = TransformMatrix(name, list->values.data());
+  if (!m) return Fail(At(ErrorCode::kParse, std::move(m.error()), file, utf8, e));
+  return *m;
+}
+
+}  // namespace
+
+Result<std::vector<double>> ElementNumbers(pugi::xml_node node, size_t expected,
+                                           const std::string& file, std::string_view utf8) {
+  NumberList list;
+  if (auto r = ReadElementNumbers(node, expected, &list, file, utf8); !r) return Fail(r.error());
   return std::move(list.values);
 }
 
 Result<Mat4> ElementTransform(pugi::xml_node e, const std::string& file, std::string_view utf8) {
-  const std::string_view name = LocalName(e);
-  const size_t count = TransformValueCount(name);
-  if (count == 0) return Mat4(Mat4::Identity());
-  auto v = ElementNumbers(e, count, file, utf8);
-  if (!v) return Fail(v.error());
-  auto m = TransformMatrix(name, v->data());
-  if (!m) return Fail(At(ErrorCode::kParse, std::move(m.error()), file, utf8, e));
-  return *m;
+  NumberList list;
+  return ElementTransformInto(e, &list, file, utf8);
 }
 
 Result<Mat4> NodeLocalMatrix(pugi::xml_node node, const std::string& file,
                              std::string_view utf8) {
   Mat4 local = Mat4::Identity();
+  NumberList list;
   for (pugi::xml_node c = node.first_child(); c; c = c.next_sibling()) {
     if (!IsTransformElement(c)) continue;
-    auto m = ElementTransform(c, file, utf8);
+    auto m = ElementTransformInto(c, &list, file, utf8);
     if (!m) return Fail(m.error());
     local = local * *m;
   }
@@ -475,6 +556,29 @@ int64_t LineIndex::LineOf(pugi::xml_node node) const {
   ptrdiff_t offset = node.offset_debug();
   if (offset > 0) --offset;
   return offset >= 0 ? LineAt(offset) : 0;
+}
+
+int64_t LineIndex::LineOf(pugi::xml_node node, size_t* cursor) const {
+  ptrdiff_t offset = node.offset_debug();
+  if (offset > 0) --offset;
+  if (offset < 0) return 0;
+  const size_t end = std::min(static_cast<size_t>(offset), size_);
+  size_t i = std::min(*cursor, newlines_.size());
+  if (i > 0 && newlines_[i - 1] >= end) {
+    i = static_cast<size_t>(std::lower_bound(newlines_.begin(), newlines_.end(), end) -
+                            newlines_.begin());
+  } else {
+    // A few lines on, step; further, search what is left.
+    const size_t near = std::min(i + 8, newlines_.size());
+    while (i < near && newlines_[i] < end) ++i;
+    if (i == near && i < newlines_.size() && newlines_[i] < end) {
+      i = static_cast<size_t>(
+          std::lower_bound(newlines_.begin() + static_cast<ptrdiff_t>(i), newlines_.end(), end) -
+          newlines_.begin());
+    }
+  }
+  *cursor = i;
+  return 1 + static_cast<int64_t>(i);
 }
 
 const LineIndex& ParsedDocument::lines() const {

@@ -170,6 +170,10 @@ class LineIndex {
   int64_t LineAt(ptrdiff_t offset) const;
   // The line where an element starts (its '<'); 0 when unknown.
   int64_t LineOf(pugi::xml_node node) const;
+  // The same, for look-ups in document order: `*cursor` (0 at first) keeps
+  // how many newlines came before the last one, so a walk in document order
+  // steps forward instead of searching every line. Any order is correct.
+  int64_t LineOf(pugi::xml_node node, size_t* cursor) const;
 
  private:
   std::vector<size_t> newlines_;

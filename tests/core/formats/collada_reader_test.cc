@@ -11,10 +11,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
+#include <bit>
+#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <map>
 #include <numbers>
+#include <random>
 #include <string>
 
 #include "cli/common.h"
@@ -102,6 +106,92 @@ TEST(ColladaReaderTest, NearestRotationIsOrthonormal) {
   }
   EXPECT_LT((NearestRotation(off) - r).cwiseAbs().maxCoeff(), 1e-9);
   EXPECT_LT((NearestRotation(2.5 * r) - r).cwiseAbs().maxCoeff(), 1e-14);
+}
+
+// The document-order line look-up agrees with the plain one whatever the
+// order: forward by one line, by many, backward, and twice the same node.
+TEST(ColladaReaderTest, LineCursorMatchesLineLookUp) {
+  std::string text = "<a>\n";
+  for (int i = 0; i < 60; ++i) {
+    text += std::string(static_cast<size_t>(i % 3), '\n') + "<b i=\"" + std::to_string(i) +
+            "\"/>" + (i % 7 == 0 ? "\n\n\n\n\n\n\n\n\n\n\n\n" : "");
+  }
+  text += "\n</a>";
+  pugi::xml_document doc;
+  ASSERT_TRUE(doc.load_buffer(text.data(), text.size()));
+  const collada_internal::LineIndex lines(text);
+  std::vector<pugi::xml_node> nodes;
+  for (pugi::xml_node b : doc.child("a").children("b")) nodes.push_back(b);
+  std::vector<pugi::xml_node> order = nodes;
+  order.insert(order.end(), nodes.rbegin(), nodes.rend());
+  for (size_t k = 0; k < nodes.size(); k += 5) order.push_back(nodes[(k * 37) % nodes.size()]);
+  order.push_back(order.back());
+  size_t cursor = 0;
+  for (pugi::xml_node n : order) {
+    EXPECT_EQ(lines.LineOf(n, &cursor), lines.LineOf(n)) << n.attribute("i").value();
+  }
+  EXPECT_EQ(lines.LineOf(nodes.front()), 2);
+  EXPECT_GT(lines.LineOf(nodes.back()), 60);
+}
+
+// ReadNumberList reads short decimals itself and the rest with from_chars;
+// every token must come out as from_chars alone reads it, to the bit, and
+// the same tokens must be reported bad.
+TEST(ColladaReaderTest, NumberListReadsEveryTokenAsFromCharsDoes) {
+  auto reference = [](std::string_view text) {
+    collada_internal::NumberList out;
+    for (std::string_view token : collada_internal::Tokens(text)) {
+      std::string_view digits = token;
+      if (!digits.empty() && digits[0] == '+') digits.remove_prefix(1);
+      double v = 0.0;
+      const auto [stop, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), v);
+      if (ec == std::errc() && stop == digits.data() + digits.size() && std::isfinite(v)) {
+        out.values.push_back(v);
+      } else {
+        out.values.push_back(std::numeric_limits<double>::quiet_NaN());
+        out.bad.push_back(token);
+      }
+    }
+    return out;
+  };
+  std::vector<std::string> tokens = {
+      "0", "-0", "+0", "0.0", "-0.0", "00012.3400", "1.", ".5", "-.5", "+", "-", "+-1", "--1",
+      "1.2.3", "1e5", "1E-3", "0x10", "inf", "-nan", "1e400", "9007199254740992",
+      "9007199254740993", "9007199254740993.5", "900719925474099.3", "0.9999999999999999",
+      "1234567890123456", "12345678901234567", "0.000000000000001", "99999999999999999999999",
+      "3.14159x", "-0.906307", "849.76001", "1,5"};
+  std::mt19937_64 rng(20261218);
+  for (int i = 0; i < 20000; ++i) {
+    std::string t;
+    const auto pick = [&](uint64_t n) { return static_cast<size_t>(rng() % n); };
+    t += "\0-+"[pick(3)];
+    if (t[0] == '\0') t.clear();
+    for (size_t k = pick(19); k > 0; --k) t += static_cast<char>('0' + pick(10));
+    if (pick(4) != 0) t += '.';
+    for (size_t k = pick(19); k > 0; --k) t += static_cast<char>('0' + pick(10));
+    if (pick(10) == 0) t += "e" + std::to_string(static_cast<int>(pick(60)) - 30);
+    if (pick(50) == 0) t += "x";
+    tokens.push_back(t);
+    std::array<char, 40> buf{};
+    const double d = std::ldexp(static_cast<double>(rng() >> 11), static_cast<int>(pick(80)) - 60);
+    const int n = std::snprintf(buf.data(), buf.size(), "%.*g", static_cast<int>(pick(17)) + 1,
+                                pick(2) ? d : -d);
+    tokens.emplace_back(buf.data(), static_cast<size_t>(n));
+  }
+  std::string text = " \n";
+  for (size_t i = 0; i < tokens.size(); ++i) text += tokens[i] + (i % 9 == 0 ? "\r\n\t" : " ");
+  for (std::string_view piece : {std::string_view(text), std::string_view("1.5"),
+                                 std::string_view("+"), std::string_view("-7")}) {
+    collada_internal::NumberList got;
+    collada_internal::ReadNumberList(piece, &got);
+    const collada_internal::NumberList want = reference(piece);
+    ASSERT_EQ(got.values.size(), want.values.size());
+    for (size_t i = 0; i < got.values.size(); ++i) {
+      ASSERT_EQ(std::bit_cast<uint64_t>(got.values[i]), std::bit_cast<uint64_t>(want.values[i]))
+          << "token " << i << " of " << piece.substr(0, 40);
+    }
+    EXPECT_EQ(got.bad, want.bad);
+  }
 }
 
 TEST(ColladaReaderTest, MayaStackAppliesInDocumentOrder) {
