@@ -103,15 +103,17 @@ bool HoldsNoNodes(pugi::xml_node library) {
 }
 
 Result<void> AnimationReader::ReadNodes(pugi::xml_node root) {
-  // Iterative pre-order walk: parents come before children.
+  // Iterative pre-order walk: parents come before children, and lines are
+  // looked up in document order.
   pugi::xml_node n = root;
+  size_t line_cursor = 0;
   while (n) {
     if (Is(n, "node")) {
       ColladaNode node;
       node.id = Attr(n, "id");
       node.sid = Attr(n, "sid");
       node.name = Attr(n, "name");
-      node.line = lines_.LineOf(n);
+      node.line = lines_.LineOf(n, &line_cursor);
       const pugi::xml_node up = n.parent();
       if (Is(up, "node")) {
         const auto it = node_index_.find(up.internal_object());
@@ -125,16 +127,23 @@ Result<void> AnimationReader::ReadNodes(pugi::xml_node root) {
       }
       const int index = static_cast<int>(out_.nodes.size());
       node_index_[n.internal_object()] = index;
+      size_t count = 0;
       for (pugi::xml_node c = n.first_child(); c; c = c.next_sibling()) {
-        if (!IsTransformElement(c)) continue;
+        count += IsTransformElement(c);
+      }
+      node.elements.reserve(count);
+      for (pugi::xml_node c = n.first_child(); c; c = c.next_sibling()) {
+        if (c.type() != pugi::node_element) continue;
+        const std::string_view kind = LocalName(c);
+        const size_t expected = TransformValueCount(kind);
+        if (expected == 0) continue;
         ColladaTransformElement e;
-        e.kind = std::string(LocalName(c));
+        e.kind = std::string(kind);
         e.sid = Attr(c, "sid");
-        e.line = lines_.LineOf(c);
-        const size_t expected = TransformValueCount(e.kind);
+        e.line = lines_.LineOf(c, &line_cursor);
         std::string storage;
         NumberList list;
-        ReadNumberList(TextView(c, &storage), &list);
+        ReadNumberList(TextView(c, &storage), &list, expected);
         if (list.values.size() != expected) {
           return Fail(ErrorAt(ErrorCode::kParse,
                               "<" + e.kind + "> needs " + std::to_string(expected) +
