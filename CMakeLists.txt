@@ -19,6 +19,7 @@ include(PbOptions)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(pugixml REQUIRED)
+find_package(FastFloat REQUIRED)  # exact, fast number parsing (COLLADA arrays)
 find_package(tl-expected REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)  # libinput record files (protocols/evdev)

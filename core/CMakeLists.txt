@@ -1,5 +1,5 @@
 # pb_core: maths, skeletons, kinematics, animation and file formats.
-# Standard library, Eigen, pugixml and tl::expected only: no OS, devices or GL.
+# Standard library, Eigen, pugixml, fast_float and tl::expected only: no OS, devices or GL.
 add_library(pb_core
   result.cc
   io/file.cc
@@ -26,5 +26,6 @@ add_library(pb_core
   view/camera.cc
 )
 target_include_directories(pb_core PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(pb_core PUBLIC Eigen3::Eigen tl::expected PRIVATE pugixml::pugixml)
+target_link_libraries(pb_core PUBLIC Eigen3::Eigen tl::expected PRIVATE pugixml::pugixml
+                      FastFloat::fast_float)
 pb_target_defaults(pb_core)

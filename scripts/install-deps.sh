@@ -13,7 +13,7 @@ set -euo pipefail
 
 packages=(
   cmake ninja-build g++ pkg-config
-  libeigen3-dev libpugixml-dev libexpected-dev nlohmann-json3-dev libyaml-cpp-dev
+  libeigen3-dev libpugixml-dev libfast-float-dev libexpected-dev nlohmann-json3-dev libyaml-cpp-dev
   libhidapi-dev libusb-1.0-0-dev libzip-dev liblo-dev libevdev-dev
   libgtest-dev libgmock-dev
 )

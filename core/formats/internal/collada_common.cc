@@ -8,6 +8,7 @@
 #include <utility>
 
 #include <Eigen/Geometry>
+#include <fast_float/fast_float.h>
 #include <Eigen/SVD>
 
 #include "core/formats/internal/anvil_xml.h"
@@ -98,21 +99,26 @@ constexpr double kExactPowersOfTen[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,
                                         1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
                                         1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
-// The common short decimal ("-0.906307", "12", "0.5") without from_chars,
-// to the same bit: digits [-]D+[.D+], ending at `end` or white space. Its
-// digits, as an integer w, and the count k of digits after the point give
-// the value w / 10^k. When w < 2^53 and k <= 22 both are exact doubles, and
-// one IEEE division rounds their quotient correctly (Clinger's fast path),
-// which is what from_chars returns. Anything else (an exponent, more
-// digits, no digit before or after the point, a following character) is
-// left to from_chars: false.
+// A plain decimal ("-0.906307", "12", "0.70710678118654757") without
+// std::from_chars, to the same bit: [-]D+[.D+] with at most 19 digits,
+// ending at `end` or white space. Its digits, as an integer w, and the count
+// k of digits after the point give the value w / 10^k:
+// - w <= 2^53 (up to 15 digits, and most of 16): w and 10^k are exact
+//   doubles, and one IEEE division rounds their quotient correctly
+//   (Clinger's fast path);
+// - else (our writer's 17-digit numbers): fast_float's Eisel-Lemire step,
+//   which from_chars in libstdc++ also uses, gives the correctly rounded
+//   double from (w, -k), or says it cannot decide.
+// Anything else (an exponent, more digits, no digit before or after the
+// point, a following character, an undecided case) is left to
+// std::from_chars: false.
 bool ShortDecimal(const char* p, const char* end, double* value, const char** stop) {
   if (p == end) return false;  // a lone '+'
   const bool negative = *p == '-';
   if (negative) ++p;
   uint64_t w = 0;
   const char* const first = p;
-  while (p != end && static_cast<unsigned>(*p - '0') < 10 && p - first < 16) {
+  while (p != end && static_cast<unsigned>(*p - '0') < 10 && p - first < 19) {
     w = 10 * w + static_cast<unsigned>(*p - '0');
     ++p;
   }
@@ -120,18 +126,30 @@ bool ShortDecimal(const char* p, const char* end, double* value, const char** st
   ptrdiff_t fraction = 0;
   if (p != end && *p == '.') {
     const char* const point = ++p;
-    while (p != end && static_cast<unsigned>(*p - '0') < 10 && p - first < 17) {
+    // Eight digits at a time while they fit in the 19.
+    while (end - p >= 8 && p - first <= 12 && fast_float::is_made_of_eight_digits_fast(p)) {
+      w = 100000000 * w + fast_float::parse_eight_digits_unrolled(p);
+      p += 8;
+    }
+    while (p != end && static_cast<unsigned>(*p - '0') < 10 && p - first < 20) {
       w = 10 * w + static_cast<unsigned>(*p - '0');
       ++p;
     }
     fraction = p - point;
     if (fraction == 0) return false;
   }
-  // The loops stop after 16 digits in all, so a longer token does not end
-  // here and goes to from_chars; w cannot overflow.
+  // The loops stop after 19 digits in all (w < 10^19 < 2^64), so a longer
+  // token does not end here and goes to from_chars.
   if (p != end && !IsXmlSpace(*p)) return false;
-  if (w > (uint64_t{1} << 53)) return false;
-  const double magnitude = static_cast<double>(w) / kExactPowersOfTen[fraction];
+  double magnitude = 0.0;
+  if (w <= (uint64_t{1} << 53)) {
+    magnitude = static_cast<double>(w) / kExactPowersOfTen[fraction];
+  } else {
+    using Double = fast_float::binary_format<double>;
+    const fast_float::adjusted_mantissa am = fast_float::compute_float<Double>(-fraction, w);
+    if (am.power2 < 0) return false;  // too close to call from 64 bits
+    fast_float::to_float(false, am, magnitude);
+  }
   *value = negative ? -magnitude : magnitude;
   *stop = p;
   return true;
