@@ -417,8 +417,9 @@ double TimePugixml(const Input& in) {
 }
 
 // The numbers our skeleton + animations import converts, each once, by the
-// readers' own exact conversion (collada_internal::ReadNumberList: short
-// decimals directly, the rest by std::from_chars) into one reused list:
+// readers' own exact conversion (collada_internal::ReadNumberList: plain
+// decimals of up to 19 digits directly, the rest by std::from_chars) into
+// one reused list:
 // every <float_array> in <library_animations> and every transform element
 // (translate, rotate, scale, matrix, lookat, skew) in <library_visual_scenes>
 // and <library_nodes>. Geometry, skin weights and INV_BIND_MATRIX arrays are
@@ -609,7 +610,7 @@ void WriteMarkdown(const Report& r, const std::vector<Input>& inputs, std::ostre
          "pugixml is `xml_document::load_buffer` with our readers' parse options "
          "(`parse_default | parse_declaration | parse_comments | parse_pi | parse_doctype`, "
          "encoding_utf8); *pugixml + numbers* is that parse, then our readers' exact number "
-         "conversion (short decimals directly, the rest by `std::from_chars`) of the "
+         "conversion (plain decimals of up to 19 digits directly, the rest by `std::from_chars`) of the "
          "numbers our skeleton + animations import reads, each once, into a vector: every "
          "`<float_array>` of `<library_animations>` and every transform element of "
          "`<library_visual_scenes>` and `<library_nodes>` (not geometry, skin weights or bind "
