@@ -112,7 +112,7 @@ constexpr double kExactPowersOfTen[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,
 // Anything else (an exponent, more digits, no digit before or after the
 // point, a following character, an undecided case) is left to
 // std::from_chars: false.
-bool ShortDecimal(const char* p, const char* end, double* value, const char** stop) {
+bool PlainDecimal(const char* p, const char* end, double* value, const char** stop) {
   if (p == end) return false;  // a lone '+'
   const bool negative = *p == '-';
   if (negative) ++p;
@@ -172,10 +172,10 @@ void ReadNumberList(std::string_view text, NumberList* out, size_t expected) {
     // after one optional '+', when it is finite.
     const char* const start = p;
     double v = 0.0;
-    const char* short_stop = nullptr;
-    if (ShortDecimal(*p == '+' ? p + 1 : p, end, &v, &short_stop)) {
+    const char* plain_stop = nullptr;
+    if (PlainDecimal(*p == '+' ? p + 1 : p, end, &v, &plain_stop)) {
       out->values.push_back(v);
-      p = short_stop;
+      p = plain_stop;
       continue;
     }
     const auto [stop, ec] = std::from_chars(*p == '+' ? p + 1 : p, end, v);
