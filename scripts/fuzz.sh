@@ -86,8 +86,12 @@ for t in "${targets[@]}"; do
   if ! "${run[@]}" build-fuzz/tests/fuzz/"$t" "${mode[@]}" -max_total_time="$seconds" -timeout=10 \
       -rss_limit_mb=2048 -artifact_prefix=build-fuzz/artifacts/"$t"- \
       -print_final_stats=0 "$corpus/$t" >"$log" 2>&1; then
-    # The report, without the dictionary libFuzzer prints before it.
-    grep -v -e '^"' -e 'dictionary' "$log" | tail -n 40
+    # The report from its first error line on (the sanitizer's message and
+    # stacks come before its shadow-byte map), without the dictionary
+    # libFuzzer prints; the last lines when there is no error line.
+    report=$(grep -v -e '^"' -e 'dictionary' "$log" |
+      sed -n '/ERROR\|runtime error\|deadly signal/,$p' | head -n 80 || true)
+    if [[ -n $report ]]; then echo "$report"; else tail -n 40 "$log" || true; fi
     echo "fuzz: $t failed; the input is in build-fuzz/artifacts/ (run the target on it to see the report)"
     exit 1
   fi

@@ -296,12 +296,41 @@ std::string EncodeFromUtf8(std::string_view utf8,
 
 namespace {
 
+// A line and column in the decoded text; no byte offset, which would be
+// one in the text rather than in the file (a BOM, Latin-1 or UTF-16 differ).
 Error TextError(std::string message, const std::string& file,
                 std::string_view utf8, size_t offset) {
-  Error e = FileError(ErrorCode::kParse, std::move(message), file,
-                      static_cast<int64_t>(offset));
+  Error e = FileError(ErrorCode::kParse, std::move(message), file, -1);
   LineColumnAt(utf8, static_cast<int64_t>(offset), &e.line, &e.column);
   return e;
+}
+
+// Where text after the root element starts: past the root's end tag, then
+// white space, comments and processing instructions. `fallback` when the
+// root has no end tag to find.
+size_t StrayTextAfterRoot(const pugi::xml_document& doc, std::string_view utf8,
+                          size_t fallback) {
+  const std::string end_tag = std::string("</") + doc.document_element().name();
+  const size_t tag = utf8.rfind(end_tag);
+  if (tag == std::string_view::npos) return fallback;
+  size_t at = utf8.find('>', tag);
+  if (at == std::string_view::npos) return fallback;
+  for (++at; at < utf8.size();) {
+    const std::string_view rest = utf8.substr(at);
+    size_t skip = 0;
+    if (IsXmlSpace(rest[0])) {
+      skip = 1;
+    } else if (rest.substr(0, 4) == "<!--") {
+      skip = rest.find("-->");
+      skip = skip == std::string_view::npos ? 0 : skip + 3;
+    } else if (rest.substr(0, 2) == "<?") {
+      skip = rest.find("?>");
+      skip = skip == std::string_view::npos ? 0 : skip + 2;
+    }
+    if (skip == 0) return at;
+    at += skip;
+  }
+  return fallback;
 }
 
 // XML allows only markup and white space outside the root element, and an
@@ -330,12 +359,9 @@ Result<void> CheckOutsideRoot(const pugi::xml_document& doc,
   }
   const size_t last = utf8.find_last_not_of(" \t\r\n");
   if (last != std::string_view::npos && utf8[last] != '>') {
-    size_t start = last;
-    while (start > 0 && utf8[start - 1] != '>') --start;
-    start = utf8.find_first_not_of(" \t\r\n", start);
     return tl::unexpected(TextError(
         "text after the root element (XML allows only markup there)", file,
-        utf8, start));
+        utf8, std::min(StrayTextAfterRoot(doc, utf8, last), last)));
   }
   return {};
 }

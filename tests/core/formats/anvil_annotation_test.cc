@@ -457,6 +457,8 @@ TEST(AnvilAnnotation, OnlyMarkupMayStandOutsideTheRoot) {
       {"<!-- c -->\n" + decl + body, 2, 1, "not at the start of the file"},
       {body + decl, 2, 1, "not at the start of the file"},
       {body + "  junk\n", 2, 3, "text after the root element"},
+      {body + "<!-- c -->\nx > y\n", 3, 1, "text after the root element"},
+      {"\xEF\xBB\xBF" + body + "x", 2, 1, "text after the root element"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.bytes);
@@ -466,6 +468,7 @@ TEST(AnvilAnnotation, OnlyMarkupMayStandOutsideTheRoot) {
     EXPECT_EQ(doc.error().file, "stray.anvil");
     EXPECT_EQ(doc.error().line, c.line);
     EXPECT_EQ(doc.error().column, c.column);
+    EXPECT_EQ(doc.error().byte_offset, -1);  // lines of the decoded text only
     EXPECT_NE(doc.error().message.find(c.says), std::string::npos)
         << doc.error().message;
   }
