@@ -30,10 +30,16 @@
 // arrays, weights that sum to 1 or 0). An error names the file and a line
 // within the input, as above.
 //
+// The input's bytes are also read as one number list, and each token must
+// come out as std::from_chars reads it, bit for bit, with the same tokens
+// bad (the readers' own short path for plain decimals must not differ).
+//
 // The instancing limits are a tenth of the defaults: the reader is linear in
 // them, but 200'000 joints under the sanitizers take longer than the 10 s
 // timeout, which should flag work that grows faster than that.
 #include <algorithm>
+#include <bit>
+#include <charconv>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -48,6 +54,7 @@
 #include "core/formats/collada_document.h"
 #include "core/formats/collada_geometry.h"
 #include "core/formats/collada_reader.h"
+#include "core/formats/internal/collada_common.h"
 #include "core/skeleton/skeleton_builder.h"
 
 namespace {
@@ -61,6 +68,26 @@ void CheckError(const pb::Error& e, std::string_view bytes) {
   if (e.line < 0 || e.line > lines) std::abort();
   if (e.line > 0 && e.column < 1) std::abort();
   if (e.byte_offset > static_cast<int64_t>(bytes.size())) std::abort();
+}
+
+void CheckNumbers(std::string_view bytes) {
+  pb::collada_internal::NumberList got;
+  pb::collada_internal::ReadNumberList(bytes, &got);
+  size_t i = 0;
+  size_t bad = 0;
+  for (std::string_view token : pb::collada_internal::Tokens(bytes)) {
+    if (i >= got.values.size()) std::abort();
+    std::string_view digits = token;
+    if (digits[0] == '+') digits.remove_prefix(1);
+    double want = 0.0;
+    const auto [stop, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), want);
+    const bool ok = ec == std::errc() && stop == digits.data() + digits.size() && std::isfinite(want);
+    if (ok != !std::isnan(got.values[i])) std::abort();
+    if (ok && std::bit_cast<uint64_t>(want) != std::bit_cast<uint64_t>(got.values[i])) std::abort();
+    if (!ok && (bad >= got.bad.size() || got.bad[bad++] != token)) std::abort();
+    ++i;
+  }
+  if (i != got.values.size() || bad != got.bad.size()) std::abort();
 }
 
 size_t CountRaw(const pb::RawJoint& j) {
@@ -268,6 +295,7 @@ void RunGeometry(const pb::ColladaDocument& doc, std::string_view bytes,
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string_view bytes(reinterpret_cast<const char*>(data), size);
+  CheckNumbers(bytes);
   auto parsed = pb::ColladaDocument::Parse(std::string(bytes), "fuzz.dae");
   if (!parsed) {
     CheckError(parsed.error(), bytes);

@@ -571,9 +571,8 @@ int64_t LineIndex::LineAt(ptrdiff_t offset) const {
 }
 
 int64_t LineIndex::LineOf(pugi::xml_node node) const {
-  ptrdiff_t offset = node.offset_debug();
-  if (offset > 0) --offset;
-  return offset >= 0 ? LineAt(offset) : 0;
+  size_t cursor = 0;
+  return LineOf(node, &cursor);
 }
 
 int64_t LineIndex::LineOf(pugi::xml_node node, size_t* cursor) const {
