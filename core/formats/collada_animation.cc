@@ -93,38 +93,42 @@ class AnimationReader {
 
 pugi::xml_node AnimationReader::ById(std::string_view url) const { return ByUrl(ids_, url); }
 
-// COLLADA puts <node>s in <library_visual_scenes> and <library_nodes>;
-// the other libraries (geometry, animations, controllers, images, ...) are
-// most of a document's elements and hold none.
-bool HoldsNoNodes(pugi::xml_node library) {
-  const std::string_view name = LocalName(library);
-  return name.substr(0, 8) == "library_" && name != "library_visual_scenes" &&
-         name != "library_nodes";
-}
-
+// COLLADA puts <node>s in <library_visual_scenes> (under a <visual_scene>)
+// and <library_nodes>, and nodes in nodes. Only those trees are walked, as
+// the skeleton reader walks them: the other libraries (geometry,
+// animations, controllers, ...), a node's other children (instances,
+// <extra>) and their text are most of a document's nodes and hold none.
 Result<void> AnimationReader::ReadNodes(pugi::xml_node root) {
-  // Iterative pre-order walk: parents come before children, and lines are
-  // looked up in document order.
-  pugi::xml_node n = root;
+  struct Pending {
+    pugi::xml_node node;
+    int parent;
+    bool in_visual_scene;
+  };
+  // Pre-order with a stack: children go on last first, so that nodes come
+  // off in document order (parents before children, lines looked up
+  // forwards).
+  std::vector<Pending> stack;
+  const auto push_nodes = [&stack](pugi::xml_node holder, int parent, bool in_visual_scene) {
+    for (pugi::xml_node c = holder.last_child(); c; c = c.previous_sibling()) {
+      if (Is(c, "node")) stack.push_back(Pending{c, parent, in_visual_scene});
+    }
+  };
   size_t line_cursor = 0;
-  while (n) {
-    if (Is(n, "node")) {
+  std::string storage;
+  const auto read_trees = [&](pugi::xml_node holder, bool in_visual_scene) -> Result<void> {
+    push_nodes(holder, -1, in_visual_scene);
+    while (!stack.empty()) {
+      const Pending p = stack.back();
+      stack.pop_back();
+      const pugi::xml_node n = p.node;
       ColladaNode node;
-      node.id = Attr(n, "id");
-      node.sid = Attr(n, "sid");
-      node.name = Attr(n, "name");
+      const NodeNames names = NamesOf(n);
+      node.id = names.id;
+      node.sid = names.sid;
+      node.name = names.name;
       node.line = lines_.LineOf(n, &line_cursor);
-      const pugi::xml_node up = n.parent();
-      if (Is(up, "node")) {
-        const auto it = node_index_.find(up.internal_object());
-        if (it != node_index_.end()) {
-          node.parent = it->second;
-          node.in_visual_scene =
-              out_.nodes[static_cast<size_t>(node.parent)].in_visual_scene;
-        }
-      } else {
-        node.in_visual_scene = Is(up, "visual_scene");
-      }
+      node.parent = p.parent;
+      node.in_visual_scene = p.in_visual_scene;
       const int index = static_cast<int>(out_.nodes.size());
       node_index_[n.internal_object()] = index;
       size_t count = 0;
@@ -139,9 +143,8 @@ Result<void> AnimationReader::ReadNodes(pugi::xml_node root) {
         if (expected == 0) continue;
         ColladaTransformElement e;
         e.kind = std::string(kind);
-        e.sid = Attr(c, "sid");
+        e.sid = c.attribute("sid").value();
         e.line = lines_.LineOf(c, &line_cursor);
-        std::string storage;
         NumberList list;
         ReadNumberList(TextView(c, &storage), &list, expected);
         if (list.values.size() != expected) {
@@ -160,14 +163,19 @@ Result<void> AnimationReader::ReadNodes(pugi::xml_node root) {
         node.elements.push_back(std::move(e));
       }
       out_.nodes.push_back(std::move(node));
+      push_nodes(n, index, p.in_visual_scene);
     }
-    if (n.first_child() && !(n.parent() == root && HoldsNoNodes(n))) {
-      n = n.first_child();
-      continue;
+    return {};
+  };
+  for (pugi::xml_node lib = root.first_child(); lib; lib = lib.next_sibling()) {
+    if (Is(lib, "library_nodes")) {
+      if (auto r = read_trees(lib, false); !r) return r;
+    } else if (Is(lib, "library_visual_scenes")) {
+      for (pugi::xml_node scene = lib.first_child(); scene; scene = scene.next_sibling()) {
+        if (!Is(scene, "visual_scene")) continue;
+        if (auto r = read_trees(scene, true); !r) return r;
+      }
     }
-    while (n && n != root && !n.next_sibling()) n = n.parent();
-    if (!n || n == root) break;
-    n = n.next_sibling();
   }
   return {};
 }
@@ -185,8 +193,8 @@ void AnimationReader::Restore(SourceData* d, const ColladaChannel& current) cons
 
 Result<SourceData*> AnimationReader::ReadSource(pugi::xml_node input, bool names,
                                                 const ColladaChannel& current) {
-  const std::string semantic = Attr(input, "semantic");
-  const std::string url = Attr(input, "source");
+  const std::string_view semantic = AttrView(input, "semantic");
+  const std::string_view url = AttrView(input, "source");
   const pugi::xml_node source = ById(url);
   if (!Is(source, "source")) {
     return Fail(ErrorAt(ErrorCode::kParse,
@@ -207,7 +215,7 @@ Result<SourceData*> AnimationReader::ReadSource(pugi::xml_node input, bool names
     return &hit->second;
   }
   SourceData d;
-  const std::string array_url = Attr(accessor, "source");
+  const std::string_view array_url = AttrView(accessor, "source");
   d.array = ById(array_url);
   if (!d.array) {
     // Some exporters leave out the accessor's source; the source's only
@@ -218,12 +226,12 @@ Result<SourceData*> AnimationReader::ReadSource(pugi::xml_node input, bool names
   if (!Is(d.array, want)) {
     return Fail(ErrorAt(ErrorCode::kParse,
                         "<accessor source=" + Quoted(array_url) + "> names no <" +
-                            want + "> (the " + semantic + " source needs one)",
+                            want + "> (the " + std::string(semantic) + " source needs one)",
                         accessor));
   }
   auto read_int = [&](const char* attr, int64_t fallback, int64_t min,
                       int64_t* value) -> Result<void> {
-    const std::string text = Attr(accessor, attr);
+    const std::string_view text = AttrView(accessor, attr);
     if (ax::TrimXmlSpace(text).empty()) {
       *value = fallback;
       return {};
@@ -254,7 +262,7 @@ Result<SourceData*> AnimationReader::ReadSource(pugi::xml_node input, bool names
   } else {
     // The array's count attribute, when it is right, saves regrowing.
     int64_t declared = 0;
-    if (!ax::ParseInt64(Attr(d.array, "count"), &declared)) declared = 0;
+    if (!ax::ParseInt64(AttrView(d.array, "count"), &declared)) declared = 0;
     ReadNumberList(text, &list, static_cast<size_t>(std::max<int64_t>(declared, 0)));
   }
   const auto size =
@@ -447,7 +455,7 @@ Result<void> AnimationReader::ResolveTarget(pugi::xml_node channel, ColladaChann
   const auto owner = transform ? node_index_.find(n.parent().internal_object()) : node_index_.end();
   if (transform && owner == node_index_.end()) {
     Note("channel " + Quoted(target) + " (line " + std::to_string(c->line) +
-         ") animates a node inside another library than <library_visual_scenes> and "
+         ") animates a node outside the node trees of <library_visual_scenes> and "
          "<library_nodes>, where COLLADA puts nodes; kept out of the channels");
     *skip = true;
     return {};
@@ -492,7 +500,7 @@ Result<void> AnimationReader::ReadChannel(pugi::xml_node channel,
   c.target = Attr(channel, "target");
   c.animation_id = animation_id;
   c.line = lines_.LineOf(channel);
-  const std::string url = Attr(channel, "source");
+  const std::string_view url = AttrView(channel, "source");
   const pugi::xml_node sampler = ById(url);
   if (!Is(sampler, "sampler")) {
     return Fail(ErrorAt(ErrorCode::kParse,
@@ -509,7 +517,7 @@ Result<void> AnimationReader::ReadChannel(pugi::xml_node channel,
                               "OUT_TANGENT"};
   for (pugi::xml_node in = sampler.first_child(); in; in = in.next_sibling()) {
     if (!Is(in, "input")) continue;
-    const std::string semantic = Attr(in, "semantic");
+    const std::string_view semantic = AttrView(in, "semantic");
     for (int k = 0; k < 5; ++k) {
       if (semantic == semantics[k] && !inputs[k]) inputs[k] = in;
     }

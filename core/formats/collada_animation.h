@@ -113,11 +113,12 @@ struct ColladaTransformElement {
   int64_t line = 0;
 };
 
-// A <node> of the document, in document order: every one except those
-// inside another library than <library_visual_scenes> and <library_nodes>
-// (COLLADA puts nodes in those two; geometry, animation, controller, ...
-// libraries are not walked, so a misplaced node there is neither read nor
-// an error).
+// A <node> of the document, in document order: every one of the node trees
+// COLLADA defines, as the skeleton reader walks them: the <node> children
+// of each <visual_scene> of <library_visual_scenes> and of
+// <library_nodes>, and the <node> children of those, down. Nodes elsewhere
+// (in another library, in an <extra>) are neither read nor an error; a
+// channel that targets one is kept out with a note.
 struct ColladaNode {
   std::string id, sid, name;  // as written, "" when absent
   // The enclosing <node> element's index, -1 at the top of a visual scene

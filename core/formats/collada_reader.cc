@@ -91,8 +91,8 @@ class Reader {
   // Per scene node: bound by a skin; the first skin's INV_BIND_MATRIX.
   std::vector<bool> bound_;
   std::vector<std::optional<Mat4>> inverse_bind_;
-  // Scene node indices of every instance of an XML <node>.
-  std::unordered_map<const void*, std::vector<int>> instances_;
+  // XML <node> -> the scene node of its first instance.
+  std::unordered_map<const void*, int> instances_;
   // <instance_controller> elements with the scene node that holds them.
   std::vector<std::pair<int, pugi::xml_node>> controllers_;
   // XML nodes on the current walk path (for instance_node cycles).
@@ -153,14 +153,16 @@ Result<void> Reader::Walk(pugi::xml_node node, int parent,
   if (!local) return Fail(local.error());
   const int index = static_cast<int>(scene_.size());
   scene_.push_back(SceneNode{node, parent, parent_world * *local});
-  instances_[node.internal_object()].push_back(index);
+  instances_.try_emplace(node.internal_object(), index);
   path_.push_back(node.internal_object());
   const Mat4 world = scene_.back().world_document;
   for (pugi::xml_node c = node.first_child(); c; c = c.next_sibling()) {
-    if (Is(c, "node")) {
+    if (c.type() != pugi::node_element) continue;
+    const std::string_view kind = LocalName(c);
+    if (kind == "node") {
       auto r = Walk(c, index, world, depth + 1);
       if (!r) return r;
-    } else if (Is(c, "instance_node")) {
+    } else if (kind == "instance_node") {
       const std::string url = Attr(c, "url");
       if (url.empty() || url[0] != '#') {
         Note("instance_node url=\"" + url +
@@ -183,7 +185,7 @@ Result<void> Reader::Walk(pugi::xml_node node, int parent,
       }
       auto r = Walk(target, index, world, depth + 1);
       if (!r) return r;
-    } else if (Is(c, "instance_controller")) {
+    } else if (kind == "instance_controller") {
       controllers_.emplace_back(index, c);
     }
   }
@@ -193,8 +195,7 @@ Result<void> Reader::Walk(pugi::xml_node node, int parent,
 
 int Reader::InstanceOf(pugi::xml_node node) const {
   const auto it = instances_.find(node.internal_object());
-  if (it == instances_.end() || it->second.empty()) return -1;
-  return it->second.front();
+  return it == instances_.end() ? -1 : it->second;
 }
 
 // Breadth-first search for a <node sid="sid"> at or below `start`
@@ -472,7 +473,7 @@ Result<void> Reader::BuildJoints(pugi::xml_node root, pugi::xml_node scene) {
   std::vector<int> joint_of(n, -1);
   std::vector<int> scene_of;  // joint -> scene node
   for (size_t i = 0; i < n; ++i) {
-    const bool typed = Attr(scene_[i].node, "type") == "JOINT";
+    const bool typed = scene_[i].node.attribute("type").value() == std::string_view("JOINT");
     if (!typed && !bound_[i]) continue;
     joint_of[i] = static_cast<int>(scene_of.size());
     scene_of.push_back(static_cast<int>(i));
@@ -496,10 +497,11 @@ Result<void> Reader::BuildJoints(pugi::xml_node root, pugi::xml_node scene) {
     c.scene = scene_of[j];
     ColladaJoint& joint = c.joint;
     joint.scene_node = scene_of[j];
-    joint.id = Attr(sn.node, "id");
-    joint.sid = Attr(sn.node, "sid");
-    joint.collada_name = Attr(sn.node, "name");
-    joint.typed_joint = Attr(sn.node, "type") == "JOINT";
+    const NodeNames names = NamesOf(sn.node);
+    joint.id = names.id;
+    joint.sid = names.sid;
+    joint.collada_name = names.name;
+    joint.typed_joint = names.type == "JOINT";
     if (!joint.typed_joint) {
       Note("node '" + (joint.id.empty() ? joint.collada_name : joint.id) +
            "' is not type=\"JOINT\" but a skin binds it; read as a joint");
@@ -809,7 +811,9 @@ void Reader::AdoptKinematics(pugi::xml_node root) {
 
 bool Reader::HasJoints() const {
   for (size_t i = 0; i < scene_.size(); ++i) {
-    if (bound_[i] || Attr(scene_[i].node, "type") == "JOINT") return true;
+    if (bound_[i] || scene_[i].node.attribute("type").value() == std::string_view("JOINT")) {
+      return true;
+    }
   }
   return false;
 }

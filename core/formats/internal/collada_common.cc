@@ -87,6 +87,29 @@ std::string Attr(pugi::xml_node node, const char* name) {
   return node.attribute(name).value();
 }
 
+NodeNames NamesOf(pugi::xml_node node) {
+  NodeNames out;
+  bool id = false, sid = false, name = false, type = false;
+  const auto take = [](bool* seen, std::string_view* field, const char* value) {
+    if (*seen) return;
+    *seen = true;
+    *field = value;
+  };
+  for (pugi::xml_attribute a = node.first_attribute(); a; a = a.next_attribute()) {
+    const std::string_view n = a.name();
+    if (n == "id") {
+      take(&id, &out.id, a.value());
+    } else if (n == "sid") {
+      take(&sid, &out.sid, a.value());
+    } else if (n == "name") {
+      take(&name, &out.name, a.value());
+    } else if (n == "type") {
+      take(&type, &out.type, a.value());
+    }
+  }
+  return out;
+}
+
 bool ParseNumber(std::string_view token, double* value) {
   if (!token.empty() && token[0] == '+') token.remove_prefix(1);
   return ax::ParseFiniteDouble(token, value);
@@ -375,12 +398,12 @@ Result<void> ReadElementNumbers(pugi::xml_node node, size_t expected, NumberList
   return {};
 }
 
-// ElementTransform with a list to read into (NodeLocalMatrix reuses one for
+// ElementTransform of an element whose local name and TransformValueCount
+// the caller has, with a list to read into (NodeLocalMatrix reuses one for
 // all of a node's elements).
-Result<Mat4> ElementTransformInto(pugi::xml_node e, NumberList* list, const std::string& file,
+Result<Mat4> ElementTransformInto(pugi::xml_node e, std::string_view name, size_t count,
+                                  NumberList* list, const std::string& file,
                                   std::string_view utf8) {
-  const std::string_view name = LocalName(e);
-  const size_t count = TransformValueCount(name);
   if (count == 0) return Mat4(Mat4::Identity());
   if (auto r = ReadElementNumbers(e, count, list, file, utf8); !r) return Fail(r.error());
   auto m = TransformMatrix(name, list->values.data());
@@ -399,7 +422,8 @@ Result<std::vector<double>> ElementNumbers(pugi::xml_node node, size_t expected,
 
 Result<Mat4> ElementTransform(pugi::xml_node e, const std::string& file, std::string_view utf8) {
   NumberList list;
-  return ElementTransformInto(e, &list, file, utf8);
+  const std::string_view name = LocalName(e);
+  return ElementTransformInto(e, name, TransformValueCount(name), &list, file, utf8);
 }
 
 Result<Mat4> NodeLocalMatrix(pugi::xml_node node, const std::string& file,
@@ -407,8 +431,11 @@ Result<Mat4> NodeLocalMatrix(pugi::xml_node node, const std::string& file,
   Mat4 local = Mat4::Identity();
   NumberList list;
   for (pugi::xml_node c = node.first_child(); c; c = c.next_sibling()) {
-    if (!IsTransformElement(c)) continue;
-    auto m = ElementTransformInto(c, &list, file, utf8);
+    if (c.type() != pugi::node_element) continue;
+    const std::string_view name = LocalName(c);
+    const size_t count = TransformValueCount(name);
+    if (count == 0) continue;
+    auto m = ElementTransformInto(c, name, count, &list, file, utf8);
     if (!m) return Fail(m.error());
     local = local * *m;
   }

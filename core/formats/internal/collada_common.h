@@ -55,6 +55,17 @@ std::string_view TextView(pugi::xml_node node, std::string* storage);
 // Whitespace-separated tokens (leading and trailing whitespace allowed).
 std::vector<std::string_view> Tokens(std::string_view text);
 std::string Attr(pugi::xml_node node, const char* name);
+// The same as a view into the document (no copy).
+inline std::string_view AttrView(pugi::xml_node node, const char* name) {
+  return node.attribute(name).value();
+}
+// A <node>'s naming attributes, read in one pass over its attributes: each
+// is the first attribute so named, as Attr finds it ("" when absent). Views
+// into the document.
+struct NodeNames {
+  std::string_view id, sid, name, type;
+};
+NodeNames NamesOf(pugi::xml_node node);
 // One number of a COLLADA list: finite, an optional leading '+'.
 bool ParseNumber(std::string_view token, double* value);
 

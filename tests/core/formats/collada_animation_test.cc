@@ -201,23 +201,34 @@ TEST(ColladaAnimationTest, SharedSourcesReadTheSameNumbersForEveryInput) {
   EXPECT_DOUBLE_EQ(z.out_tangents[3], 3.0);
 }
 
-// Nodes live in visual scenes and <library_nodes>; the reader does not walk
-// the other libraries (a broken node there is no error either), and a
-// channel of a node misplaced there says so.
-TEST(ColladaAnimationTest, NodesOutsideTheirLibrariesAreNotRead) {
-  const std::string odd =
+// Nodes live in the node trees of visual scenes and <library_nodes>; the
+// reader walks nothing else (a broken node elsewhere is no error either),
+// and a channel of a node misplaced elsewhere says so: in another library,
+// in a node's <extra>, in a <library_visual_scenes> outside any
+// <visual_scene>.
+TEST(ColladaAnimationTest, NodesOutsideTheNodeTreesAreNotRead) {
+  const std::string misplaced[] = {
       "<library_geometries><geometry id=\"g\"><node id=\"odd\">"
-      "<translate sid=\"t\">0 0 0</translate></node></geometry></library_geometries>";
-  const std::string doc =
-      Doc(Anim("a", "odd/t.X", "0 1", "0 1", 2, 1, "LINEAR LINEAR"), kNode, odd);
-  const ColladaAnimations a = Read(doc);
-  EXPECT_TRUE(a.channels.empty());
-  ASSERT_EQ(a.nodes.size(), 1u);
-  EXPECT_EQ(a.nodes[0].id, "n");
-  ASSERT_FALSE(a.notes.empty());
-  EXPECT_NE(a.notes.back().find("inside another library than <library_visual_scenes>"),
-            std::string::npos)
-      << a.notes.back();
+      "<translate sid=\"t\">0 0 0</translate><rotate>x</rotate></node></geometry>"
+      "</library_geometries>",
+      "<library_nodes><node id=\"holder\"><extra><technique profile=\"x\">"
+      "<node id=\"odd\"><translate sid=\"t\">0 0 0</translate><rotate>x</rotate></node>"
+      "</technique></extra></node></library_nodes>",
+      "<library_visual_scenes><node id=\"odd\"><translate sid=\"t\">0 0 0</translate>"
+      "<rotate>x</rotate></node></library_visual_scenes>",
+  };
+  for (const std::string& odd : misplaced) {
+    const std::string doc =
+        Doc(Anim("a", "odd/t.X", "0 1", "0 1", 2, 1, "LINEAR LINEAR"), kNode, odd);
+    const ColladaAnimations a = Read(doc);
+    EXPECT_TRUE(a.channels.empty()) << odd;
+    for (const ColladaNode& n : a.nodes) EXPECT_NE(n.id, "odd") << odd;
+    ASSERT_FALSE(a.notes.empty()) << odd;
+    EXPECT_NE(a.notes.back().find("outside the node trees of <library_visual_scenes> and "
+                                  "<library_nodes>"),
+              std::string::npos)
+        << a.notes.back();
+  }
 }
 
 TEST(ColladaAnimationTest, WholeValueTargetsNeedTheElementStride) {
