@@ -178,30 +178,72 @@ Result<int64_t> GeometryReader::InputOffset(pugi::xml_node input) const {
   return static_cast<int64_t>(offset);
 }
 
-// Whole numbers of an index list, each in [lowest, 2^31).
+// Whole numbers of an index list, each in [lowest, 2^31). Plain integers
+// (what every exporter writes) are read as integers; any other token is
+// read as a COLLADA number and must be whole ("3.0", "+3" and "3e0" are 3),
+// so the list means what it meant when every token was a double.
 Result<std::vector<int64_t>> GeometryReader::Indices(pugi::xml_node node, int64_t lowest) {
   std::string storage;
-  NumberList list;
-  ReadNumberList(TextView(node, &storage), &list);
-  auto counted = CountIndices(list.values.size(), node);
-  if (!counted) return Fail(counted.error());
+  const std::string_view text = TextView(node, &storage);
   std::vector<int64_t> out;
-  out.reserve(list.values.size());
-  for (size_t i = 0; i < list.values.size(); ++i) {
-    const double v = list.values[i];
-    if (std::isnan(v) || v != std::floor(v) || v < static_cast<double>(lowest) ||
-        v >= static_cast<double>(kMaxIndexValue)) {
-      char text[64];
-      std::snprintf(text, sizeof text, "%.17g", v);
-      const std::string shown =
-          std::isnan(v) ? std::string(*FirstBad(list, i, 1)) : std::string(text);
-      return Fail(At(ErrorCode::kParse,
-                     "<" + std::string(LocalName(node)) + ">: number " + std::to_string(i + 1) +
-                         " (\"" + shown + "\") is not an index (a whole number from " +
-                         std::to_string(lowest) + ")",
-                     node));
+  const char* p = text.data();
+  const char* const end = p + text.size();
+  const auto is_space = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; };
+  const auto is_digit = [](char c) { return static_cast<unsigned>(c - '0') < 10; };
+  // The first token that is not an index, as shown in the error; the
+  // tokens after it are only counted, so that the limit on indices is
+  // checked first, as for a list of good ones.
+  std::string bad;
+  size_t bad_number = 0, tokens = 0;
+  while (p != end) {
+    if (is_space(*p)) {
+      ++p;
+      continue;
     }
-    out.push_back(static_cast<int64_t>(v));
+    const char* const start = p;
+    while (p != end && !is_space(*p)) ++p;
+    ++tokens;
+    if (!bad.empty()) continue;
+    const std::string_view token(start, static_cast<size_t>(p - start));
+    // [-]D{1,10}: exact in an int64_t.
+    const size_t sign = token[0] == '-' ? 1 : 0;
+    int64_t v = 0;
+    bool plain = token.size() > sign && token.size() - sign <= 10;
+    for (size_t k = sign; plain && k < token.size(); ++k) {
+      plain = is_digit(token[k]);
+      if (plain) v = 10 * v + (token[k] - '0');
+    }
+    if (plain) {
+      if (sign != 0) v = -v;
+      if (v >= lowest && v < kMaxIndexValue) {
+        out.push_back(v);
+        continue;
+      }
+      bad = std::to_string(v);
+    } else {
+      double d = 0.0;
+      if (!ParseNumber(token, &d)) {
+        bad = std::string(token);
+      } else if (d != std::floor(d) || d < static_cast<double>(lowest) ||
+                 d >= static_cast<double>(kMaxIndexValue)) {
+        char shown[64];
+        std::snprintf(shown, sizeof shown, "%.17g", d);
+        bad = shown;
+      } else {
+        out.push_back(static_cast<int64_t>(d));
+        continue;
+      }
+    }
+    bad_number = tokens;
+  }
+  if (auto counted = CountIndices(tokens, node); !counted) return Fail(counted.error());
+  if (!bad.empty()) {
+    return Fail(At(ErrorCode::kParse,
+                   "<" + std::string(LocalName(node)) + ">: number " +
+                       std::to_string(bad_number) + " (\"" + bad +
+                       "\") is not an index (a whole number from " + std::to_string(lowest) +
+                       ")",
+                   node));
   }
   return out;
 }

@@ -397,6 +397,24 @@ TEST(ColladaGeometryTest, SkinErrorsAreLocated) {
   EXPECT_NE(e.message.find("<vcount> has 3 entries"), std::string::npos) << e.ToString();
 }
 
+// Exporters write plain integers; a whole number written otherwise is the
+// same index ("+1", "1.0", "1e0", "-0" and padding zeros).
+TEST(ColladaGeometryTest, WholeNumbersInAnyFormAreIndices) {
+  auto doc = [](const std::string& p) {
+    return Doc(Placed("q"), "<library_geometries>\n" +
+                                Square("q", "<triangles count=\"2\">" + Inputs("q", 0, 1) +
+                                                "<p>" + p + "</p></triangles>") +
+                                "</library_geometries>");
+  };
+  const ColladaGeometry plain = Read(doc("0 0 1 0 2 0  0 0 2 0 3 0"));
+  const ColladaGeometry odd = Read(doc(" -0 0\n+1 0.0 2.0 0e5\t0 -0 2e0 00 0003 0 "));
+  ASSERT_EQ(plain.meshes.size(), 1u);
+  ASSERT_EQ(odd.meshes.size(), 1u);
+  EXPECT_EQ(plain.meshes[0].triangles, (std::vector<uint32_t>{0, 1, 2, 0, 2, 3}));
+  EXPECT_EQ(odd.meshes[0].triangles, plain.meshes[0].triangles);
+  EXPECT_EQ(odd.meshes[0].positions, plain.meshes[0].positions);
+}
+
 TEST(ColladaGeometryTest, BadIndicesGiveLocatedErrors) {
   auto doc = [](const std::string& primitives) {
     return Doc(Placed("q"), "<library_geometries>\n" + Square("q", primitives) +
@@ -430,6 +448,28 @@ TEST(ColladaGeometryTest, BadIndicesGiveLocatedErrors) {
   e = ReadError(doc("<triangles count=\"1\">" + Inputs("q", 0, 1) +
                     "<p>0 0 1.5 0 2 0</p></triangles>"));
   EXPECT_NE(e.message.find("not an index"), std::string::npos) << e.ToString();
+  // What the error shows of the first bad token, and which number it is.
+  const std::pair<const char*, const char*> shown[] = {
+      {"0 0 1 0 2147483648 0", "number 5 (\"2147483648\")"},
+      {"0 0 1 0 12345678901 0", "number 5 (\"12345678901\")"},
+      {"0 0 1 0 2.5e0 x", "number 5 (\"2.5\")"},
+      {"0 0 1 0 - 0", "number 5 (\"-\")"},
+      {"0 0 1 0 2 zero", "number 6 (\"zero\")"},
+      {"0 0 1 0 2 inf", "number 6 (\"inf\")"},
+  };
+  for (const auto& [p, message] : shown) {
+    e = ReadError(doc("<triangles count=\"1\">" + Inputs("q", 0, 1) + "<p>" + p +
+                      "</p></triangles>"));
+    EXPECT_NE(e.message.find(std::string(message) + " is not an index"), std::string::npos)
+        << p << ": " << e.ToString();
+  }
+  // The limit on indices comes first, whatever the tokens are.
+  ColladaGeometryOptions few;
+  few.max_indices = 4;
+  e = ReadError(doc("<triangles count=\"1\">" + Inputs("q", 0, 1) +
+                    "<p>0 0 x 0 2 0</p></triangles>"),
+                {}, few);
+  EXPECT_EQ(e.code, ErrorCode::kUnsupported) << e.ToString();
   // A missing source and a missing <vertices>.
   e = ReadError(doc("<triangles count=\"1\"><input semantic=\"VERTEX\" source=\"#q-v\" "
                     "offset=\"0\"/><input semantic=\"NORMAL\" source=\"#nothing\" "
