@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <unordered_map>
 #include <utility>
@@ -131,11 +132,23 @@ Result<void> AnimationReader::ReadNodes(pugi::xml_node root) {
       node.in_visual_scene = p.in_visual_scene;
       const int index = static_cast<int>(out_.nodes.size());
       node_index_[n.internal_object()] = index;
-      size_t count = 0;
+      size_t count = 0, values = 0;
       for (pugi::xml_node c = n.first_child(); c; c = c.next_sibling()) {
-        count += IsTransformElement(c);
+        if (c.type() != pugi::node_element) continue;
+        const size_t expected = TransformValueCount(LocalName(c));
+        count += expected != 0;
+        values += expected;
+      }
+      if (values > static_cast<size_t>(std::numeric_limits<int>::max())) {
+        return Fail(ErrorAt(ErrorCode::kUnsupported,
+                            "the node's transform elements hold more than " +
+                                std::to_string(std::numeric_limits<int>::max()) + " numbers",
+                            n));
       }
       node.elements.reserve(count);
+      // Every element's numbers go onto one list, the node's values.
+      NumberList list;
+      list.values.reserve(values);
       for (pugi::xml_node c = n.first_child(); c; c = c.next_sibling()) {
         if (c.type() != pugi::node_element) continue;
         const std::string_view kind = LocalName(c);
@@ -145,12 +158,13 @@ Result<void> AnimationReader::ReadNodes(pugi::xml_node root) {
         e.kind = std::string(kind);
         e.sid = c.attribute("sid").value();
         e.line = lines_.LineOf(c, &line_cursor);
-        NumberList list;
+        const size_t first = list.values.size();
         ReadNumberList(TextView(c, &storage), &list, expected);
-        if (list.values.size() != expected) {
+        const size_t read = list.values.size() - first;
+        if (read != expected) {
           return Fail(ErrorAt(ErrorCode::kParse,
                               "<" + e.kind + "> needs " + std::to_string(expected) +
-                                  " numbers, has " + std::to_string(list.values.size()),
+                                  " numbers, has " + std::to_string(read),
                               c));
         }
         if (!list.bad.empty()) {
@@ -159,9 +173,11 @@ Result<void> AnimationReader::ReadNodes(pugi::xml_node root) {
                                   " is not a finite number",
                               c));
         }
-        e.values = std::move(list.values);
+        e.first = static_cast<int>(first);
+        e.count = static_cast<int>(expected);
         node.elements.push_back(std::move(e));
       }
+      node.values = std::move(list.values);
       out_.nodes.push_back(std::move(node));
       push_nodes(n, index, p.in_visual_scene);
     }
@@ -479,7 +495,8 @@ Result<void> AnimationReader::ResolveTarget(pugi::xml_node channel, ColladaChann
   c->element = element_index_.at(n.internal_object());
   const ColladaTransformElement& element =
       out_.nodes[static_cast<size_t>(c->node)].elements[static_cast<size_t>(c->element)];
-  const std::string message = ParseSelector(selector, element.kind, element.values.size(),
+  const std::string message = ParseSelector(selector, element.kind,
+                                            static_cast<size_t>(element.count),
                                             &c->first_value, &c->value_count);
   if (!message.empty()) {
     return Fail(ErrorAt(ErrorCode::kUnsupported,
@@ -875,18 +892,16 @@ void EvaluateInto(const ColladaChannel& c, double t, double* out) {
 Result<Mat4> LocalAt(const ColladaAnimations& a, int node, double t,
                      const std::vector<bool>* active) {
   const ColladaNode& n = a.nodes[static_cast<size_t>(node)];
-  std::vector<std::vector<double>> values;
-  values.reserve(n.elements.size());
-  for (const ColladaTransformElement& e : n.elements) values.push_back(e.values);
+  std::vector<double> values = n.values;
   for (int ch : n.channels) {
     if (active != nullptr && !(*active)[static_cast<size_t>(ch)]) continue;
     const ColladaChannel& c = a.channels[static_cast<size_t>(ch)];
-    std::vector<double>& v = values[static_cast<size_t>(c.element)];
-    EvaluateInto(c, t, v.data() + c.first_value);
+    const ColladaTransformElement& e = n.elements[static_cast<size_t>(c.element)];
+    EvaluateInto(c, t, values.data() + e.first + c.first_value);
   }
   Mat4 local = Mat4::Identity();
   for (size_t e = 0; e < n.elements.size(); ++e) {
-    auto m = TransformMatrix(n.elements[e].kind, values[e].data());
+    auto m = TransformMatrix(n.elements[e].kind, values.data() + n.elements[e].first);
     if (!m) {
       return Fail(Error{ErrorCode::kParse,
                         "node " + Quoted(n.id.empty() ? n.name : n.id) + " at " +

@@ -105,11 +105,13 @@ struct ColladaAnimationOptions {
   int64_t max_keys = 20'000'000;
 };
 
-// One transform element of a node, with the values it holds at rest.
+// One transform element of a node. The values it holds at rest are
+// node.values[first, first + count), as written (degrees for angles).
 struct ColladaTransformElement {
   std::string kind;  // "translate", "rotate", "scale", "matrix", "lookat", "skew"
   std::string sid;   // "" when absent
-  std::vector<double> values;  // as written (degrees for angles)
+  int first = 0;
+  int count = 0;  // TransformValueCount(kind): 3, 4, 16, 9 or 7
   int64_t line = 0;
 };
 
@@ -127,6 +129,9 @@ struct ColladaNode {
   // true when the node sits directly or indirectly in a <visual_scene>.
   bool in_visual_scene = false;
   std::vector<ColladaTransformElement> elements;
+  // The rest values of every element, in element order (one allocation per
+  // node, not one per element).
+  std::vector<double> values;
   // Indices into ColladaAnimations::channels that target this node.
   std::vector<int> channels;
   int64_t line = 0;

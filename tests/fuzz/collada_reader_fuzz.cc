@@ -158,7 +158,12 @@ void CheckAnimations(const pb::ColladaAnimations& a) {
     if (c.node < 0 || static_cast<size_t>(c.node) >= a.nodes.size()) std::abort();
     const pb::ColladaNode& node = a.nodes[static_cast<size_t>(c.node)];
     if (c.element < 0 || static_cast<size_t>(c.element) >= node.elements.size()) std::abort();
-    const size_t count = node.elements[static_cast<size_t>(c.element)].values.size();
+    const pb::ColladaTransformElement& e = node.elements[static_cast<size_t>(c.element)];
+    if (e.first < 0 || e.count < 0 ||
+        static_cast<size_t>(e.first) + static_cast<size_t>(e.count) > node.values.size()) {
+      std::abort();
+    }
+    const auto count = static_cast<size_t>(e.count);
     if (c.value_count < 1 || c.first_value < 0 ||
         static_cast<size_t>(c.first_value + c.value_count) > count) {
       std::abort();
