@@ -65,6 +65,9 @@ class AnimationReader {
   void Restore(SourceData* d, const ColladaChannel& current) const;
   Result<void> Charge(const SourceData& d, pugi::xml_node accessor);
   Result<void> ResolveTarget(pugi::xml_node channel, ColladaChannel* c, bool* skip);
+  // FindSid(start, sid), sparing the search when `sid` has a '.' or '('
+  // (where a member selector starts) and no element below start has it.
+  pugi::xml_node FindSidPart(pugi::xml_node start, std::string_view sid);
   Result<void> ReadClips(pugi::xml_node root);
 
   const ParsedDocument& doc_;
@@ -87,6 +90,12 @@ class AnimationReader {
   // Parsed <source>s, by (element, as names): channels often share one, and
   // re-reading a large array for each would be quadratic.
   std::unordered_map<const void*, SourceData> sources_[2];
+  // Per start element of a sid search: the sids below it that have a '.'
+  // or '(' (almost always none), gathered on the first search there that no
+  // ancestor's gathering covers. Each channel's last part ("rotateX.ANGLE")
+  // is first looked up whole, which otherwise searches the target node's
+  // whole subtree for every channel: quadratic in a chain of joints.
+  std::unordered_map<const void*, std::vector<std::string_view>> selector_sids_;
   int64_t clip_channels_ = 0;  // channel entries over all clips
   bool noted_missing_tangents_ = false;
   bool noted_missing_interpolation_ = false;
@@ -350,6 +359,35 @@ pugi::xml_node FindSid(pugi::xml_node start, std::string_view sid) {
   return {};
 }
 
+pugi::xml_node AnimationReader::FindSidPart(pugi::xml_node start, std::string_view sid) {
+  if (sid.find_first_of(".(") == std::string_view::npos) return FindSid(start, sid);
+  // What was gathered below start or below an ancestor of it (a superset:
+  // a sid there that is not below start only costs the search).
+  const std::vector<std::string_view>* below = nullptr;
+  for (pugi::xml_node up = start; up && !below; up = up.parent()) {
+    const auto it = selector_sids_.find(up.internal_object());
+    if (it != selector_sids_.end()) below = &it->second;
+  }
+  if (below == nullptr) {
+    // Every element below start (the values live as long as the document).
+    std::vector<std::string_view>& gathered = selector_sids_[start.internal_object()];
+    std::vector<pugi::xml_node> pending{start};
+    while (!pending.empty()) {
+      const pugi::xml_node n = pending.back();
+      pending.pop_back();
+      for (pugi::xml_node c = n.first_child(); c; c = c.next_sibling()) {
+        if (c.type() != pugi::node_element) continue;
+        const std::string_view own = c.attribute("sid").value();
+        if (own.find_first_of(".(") != std::string_view::npos) gathered.push_back(own);
+        pending.push_back(c);
+      }
+    }
+    below = &gathered;
+  }
+  if (std::find(below->begin(), below->end(), sid) == below->end()) return {};
+  return FindSid(start, sid);
+}
+
 // Parses a member selector (".X", ".ANGLE", "(i)", "(i)(j)") of an element
 // with `count` values into [first, first + size). Returns an error message
 // ("" when fine).
@@ -448,7 +486,7 @@ Result<void> AnimationReader::ResolveTarget(pugi::xml_node channel, ColladaChann
     const size_t next = rest.find('/');
     std::string_view sid = rest.substr(0, next);
     rest = next == std::string_view::npos ? std::string_view() : rest.substr(next + 1);
-    pugi::xml_node found = FindSid(n, sid);
+    pugi::xml_node found = FindSidPart(n, sid);
     if (!found && rest.empty()) {
       // The last part may end in a member selector.
       size_t cut = sid.find('(');

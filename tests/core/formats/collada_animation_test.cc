@@ -165,6 +165,36 @@ TEST(ColladaAnimationTest, MemberSelectorsPickTheElementValues) {
 // Sources shared between inputs: each input still reads all of its numbers
 // (the reader moves an OUTPUT's numbers into its first channel and copies
 // them back for a later reader of the same source).
+// A sid may itself hold a '.' (an NCName may): a last part that names an
+// element whole is that element, before it is read as sid + selector, also
+// when the element sits deeper than another with the shorter sid.
+TEST(ColladaAnimationTest, ASidWithADotIsTriedWholeFirst) {
+  const std::string nodes =
+      "<node id=\"n\" name=\"n\"><translate sid=\"t\">1 2 3</translate>"
+      "<node id=\"c\" name=\"c\"><translate sid=\"t.X\">4 5 6</translate></node></node>";
+  const std::string anims =
+      Anim("whole", "n/t.X", "0 1", "0 0 0 1 1 1", 2, 3, "LINEAR LINEAR") +
+      Anim("y", "n/t.Y", "0 1", "5 7", 2, 1, "LINEAR LINEAR") +
+      Anim("z", "c/t.X.Z", "0 1", "8 9", 2, 1, "LINEAR LINEAR");
+  const ColladaAnimations a = Read(Doc(anims, nodes));
+  EXPECT_TRUE(a.notes.empty()) << a.notes.front();
+  ASSERT_EQ(a.channels.size(), 3u);
+  ASSERT_EQ(a.nodes.size(), 2u);
+  // n/t.X: the child's <translate sid="t.X">, all three values.
+  EXPECT_EQ(a.channels[0].node, 1);
+  EXPECT_EQ(a.channels[0].element, 0);
+  EXPECT_EQ(a.channels[0].first_value, 0);
+  EXPECT_EQ(a.channels[0].value_count, 3);
+  // n/t.Y: no sid "t.Y", so <translate sid="t">'s Y.
+  EXPECT_EQ(a.channels[1].node, 0);
+  EXPECT_EQ(a.channels[1].first_value, 1);
+  EXPECT_EQ(a.channels[1].value_count, 1);
+  // c/t.X.Z: "t.X" with the selector ".Z".
+  EXPECT_EQ(a.channels[2].node, 1);
+  EXPECT_EQ(a.channels[2].first_value, 2);
+  EXPECT_EQ(a.channels[2].value_count, 1);
+}
+
 TEST(ColladaAnimationTest, SharedSourcesReadTheSameNumbersForEveryInput) {
   const std::string shared =
       "<animation id=\"s\">" + FloatSource("times", "0 1 2", 3) +
