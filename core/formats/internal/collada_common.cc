@@ -563,25 +563,34 @@ pugi::xml_node ByUrl(const IdIndex& ids,
   return it == ids.end() ? pugi::xml_node() : it->second;
 }
 
+namespace {
+
+// pugixml's own traversal (iterative, inside the library) calls this once
+// per node below the root, which costs a few calls into the library per
+// node instead of one per step of a walk and per attribute.
+class IdIndexer : public pugi::xml_tree_walker {
+ public:
+  explicit IdIndexer(IdIndex* ids) : ids_(ids) {}
+  bool for_each(pugi::xml_node& node) override {
+    if (node.type() == pugi::node_element) Add(node);
+    return true;
+  }
+  void Add(pugi::xml_node node) {
+    const char* id = node.attribute("id").value();
+    if (*id != '\0') ids_->emplace(id, node);  // the first one wins
+  }
+
+ private:
+  IdIndex* ids_;
+};
+
+}  // namespace
+
 IdIndex IndexIds(pugi::xml_node root) {
   IdIndex ids;
-  pugi::xml_node n = root;
-  while (n) {
-    for (pugi::xml_attribute a = n.first_attribute(); a; a = a.next_attribute()) {
-      const char* name = a.name();
-      if (name[0] == 'i' && name[1] == 'd' && name[2] == '\0') {
-        if (*a.value() != '\0') ids.emplace(a.value(), n);
-        break;
-      }
-    }
-    if (n.first_child()) {
-      n = n.first_child();
-      continue;
-    }
-    while (n && n != root && !n.next_sibling()) n = n.parent();
-    if (!n || n == root) break;
-    n = n.next_sibling();
-  }
+  IdIndexer indexer(&ids);
+  if (root.type() == pugi::node_element) indexer.Add(root);
+  root.traverse(indexer);
   return ids;
 }
 

@@ -134,6 +134,39 @@ TEST(ColladaReaderTest, LineCursorMatchesLineLookUp) {
   EXPECT_GT(lines.LineOf(nodes.back()), 60);
 }
 
+// The id index holds every element with a non-empty id, the root's
+// included; of two with one id the first in document order wins, however
+// deep it sits; and a deep document does not overflow the stack.
+TEST(ColladaReaderTest, IdIndexKeepsTheFirstOfEachIdInDocumentOrder) {
+  const std::string text =
+      "<r id=\"root\"><a><b><c id=\"x\" n=\"1\"/></b></a><d id=\"x\" n=\"2\"/>"
+      "<e id=\"\"/><f name=\"id\" id=\"y\"/><g id=\"z\" id2=\"w\"/>text<h id=\"w\"/></r>";
+  pugi::xml_document doc;
+  ASSERT_TRUE(doc.load_buffer(text.data(), text.size()));
+  const collada_internal::IdIndex ids = collada_internal::IndexIds(doc.document_element());
+  EXPECT_EQ(ids.size(), 5u);
+  ASSERT_EQ(ids.count("root"), 1u);
+  EXPECT_STREQ(ids.at("root").name(), "r");
+  ASSERT_EQ(ids.count("x"), 1u);
+  EXPECT_STREQ(ids.at("x").attribute("n").value(), "1");
+  EXPECT_EQ(ids.count(""), 0u);
+  EXPECT_STREQ(ids.at("y").name(), "f");
+  EXPECT_STREQ(ids.at("z").name(), "g");
+  EXPECT_STREQ(ids.at("w").name(), "h");
+
+  std::string deep = "<r>";
+  for (int i = 0; i < 200000; ++i) deep += "<n>";
+  deep += "<leaf id=\"bottom\"/>";
+  for (int i = 0; i < 200000; ++i) deep += "</n>";
+  deep += "</r>";
+  pugi::xml_document deep_doc;
+  ASSERT_TRUE(deep_doc.load_buffer(deep.data(), deep.size()));
+  const collada_internal::IdIndex deep_ids =
+      collada_internal::IndexIds(deep_doc.document_element());
+  ASSERT_EQ(deep_ids.size(), 1u);
+  EXPECT_STREQ(deep_ids.at("bottom").name(), "leaf");
+}
+
 // ReadNumberList reads short decimals itself and the rest with from_chars;
 // every token must come out as from_chars alone reads it, to the bit, and
 // the same tokens must be reported bad.
