@@ -6,6 +6,7 @@
 #include <limits>
 #include <string>
 #include <unordered_map>
+#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -90,12 +91,15 @@ class AnimationReader {
   // Parsed <source>s, by (element, as names): channels often share one, and
   // re-reading a large array for each would be quadratic.
   std::unordered_map<const void*, SourceData> sources_[2];
-  // Per start element of a sid search: the sids below it that have a '.'
-  // or '(' (almost always none), gathered on the first search there that no
-  // ancestor's gathering covers. Each channel's last part ("rotateX.ANGLE")
-  // is first looked up whole, which otherwise searches the target node's
-  // whole subtree for every channel: quadratic in a chain of joints.
-  std::unordered_map<const void*, std::vector<std::string_view>> selector_sids_;
+  // The element sids that have a '.' or '(' (almost always none) below the
+  // starts of sid searches so far, and the starts and <node>s gathered from
+  // (everything below one has been gathered). A target's last part
+  // ("rotateX.ANGLE") is first looked up as a whole sid, which would
+  // otherwise search the target node's whole subtree for every channel:
+  // quadratic in a chain of joints. Gathering is linear in the elements
+  // below the targeted nodes, whatever the order of the channels.
+  std::unordered_set<std::string_view> selector_sids_;  // views into the document
+  std::unordered_set<const void*> walked_;
   int64_t clip_channels_ = 0;  // channel entries over all clips
   bool noted_missing_tangents_ = false;
   bool noted_missing_interpolation_ = false;
@@ -104,10 +108,10 @@ class AnimationReader {
 pugi::xml_node AnimationReader::ById(std::string_view url) const { return ByUrl(ids_, url); }
 
 // COLLADA puts <node>s in <library_visual_scenes> (under a <visual_scene>)
-// and <library_nodes>, and nodes in nodes. Only those trees are walked, as
-// the skeleton reader walks them: the other libraries (geometry,
-// animations, controllers, ...), a node's other children (instances,
-// <extra>) and their text are most of a document's nodes and hold none.
+// and <library_nodes>, and nodes in nodes. Only those trees are walked: the
+// other libraries (geometry, animations, controllers, ...), a node's other
+// children (instances, <extra>) and their text are most of a document's
+// nodes and hold none.
 Result<void> AnimationReader::ReadNodes(pugi::xml_node root) {
   struct Pending {
     pugi::xml_node node;
@@ -360,31 +364,30 @@ pugi::xml_node FindSid(pugi::xml_node start, std::string_view sid) {
 }
 
 pugi::xml_node AnimationReader::FindSidPart(pugi::xml_node start, std::string_view sid) {
-  if (sid.find_first_of(".(") == std::string_view::npos) return FindSid(start, sid);
-  // What was gathered below start or below an ancestor of it (a superset:
-  // a sid there that is not below start only costs the search).
-  const std::vector<std::string_view>* below = nullptr;
-  for (pugi::xml_node up = start; up && !below; up = up.parent()) {
-    const auto it = selector_sids_.find(up.internal_object());
-    if (it != selector_sids_.end()) below = &it->second;
-  }
-  if (below == nullptr) {
-    // Every element below start (the values live as long as the document).
-    std::vector<std::string_view>& gathered = selector_sids_[start.internal_object()];
+  const auto has_selector_char = [](std::string_view s) {
+    return s.find_first_of(".(") != std::string_view::npos;
+  };
+  if (!has_selector_char(sid)) return FindSid(start, sid);
+  if (walked_.insert(start.internal_object()).second) {
+    // Gather start and everything below it, except the nodes walked
+    // before: they were gathered with everything below them, so each
+    // element is gathered once however the channels are ordered.
     std::vector<pugi::xml_node> pending{start};
     while (!pending.empty()) {
       const pugi::xml_node n = pending.back();
       pending.pop_back();
+      const std::string_view own = n.attribute("sid").value();
+      if (has_selector_char(own)) selector_sids_.insert(own);
       for (pugi::xml_node c = n.first_child(); c; c = c.next_sibling()) {
         if (c.type() != pugi::node_element) continue;
-        const std::string_view own = c.attribute("sid").value();
-        if (own.find_first_of(".(") != std::string_view::npos) gathered.push_back(own);
+        if (LocalName(c) == "node" && !walked_.insert(c.internal_object()).second) continue;
         pending.push_back(c);
       }
     }
-    below = &gathered;
   }
-  if (std::find(below->begin(), below->end(), sid) == below->end()) return {};
+  // Everything below start has been gathered: when no element there has
+  // the sid, FindSid would find none.
+  if (selector_sids_.count(sid) == 0) return {};
   return FindSid(start, sid);
 }
 

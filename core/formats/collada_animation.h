@@ -116,11 +116,12 @@ struct ColladaTransformElement {
 };
 
 // A <node> of the document, in document order: every one of the node trees
-// COLLADA defines, as the skeleton reader walks them: the <node> children
-// of each <visual_scene> of <library_visual_scenes> and of
-// <library_nodes>, and the <node> children of those, down. Nodes elsewhere
-// (in another library, in an <extra>) are neither read nor an error; a
-// channel that targets one is kept out with a note.
+// COLLADA defines: the <node> children of each <visual_scene> of
+// <library_visual_scenes> and of <library_nodes>, and the <node> children
+// of those, down. Nodes elsewhere (in another library, in an <extra>) are
+// neither read nor an error, and a channel that targets one is kept out
+// with a note, also when the skeleton reader reaches that node through an
+// <instance_node> (which breaks the schema).
 struct ColladaNode {
   std::string id, sid, name;  // as written, "" when absent
   // The enclosing <node> element's index, -1 at the top of a visual scene

@@ -162,39 +162,48 @@ TEST(ColladaAnimationTest, MemberSelectorsPickTheElementValues) {
   EXPECT_NEAR((*partial)(2, 3), 3.0, 1e-12);
 }
 
-// Sources shared between inputs: each input still reads all of its numbers
-// (the reader moves an OUTPUT's numbers into its first channel and copies
-// them back for a later reader of the same source).
 // A sid may itself hold a '.' (an NCName may): a last part that names an
 // element whole is that element, before it is read as sid + selector, also
-// when the element sits deeper than another with the shorter sid.
+// when the element sits deeper than another with the shorter sid, and
+// whichever of the nested nodes the channels target first.
 TEST(ColladaAnimationTest, ASidWithADotIsTriedWholeFirst) {
   const std::string nodes =
       "<node id=\"n\" name=\"n\"><translate sid=\"t\">1 2 3</translate>"
       "<node id=\"c\" name=\"c\"><translate sid=\"t.X\">4 5 6</translate></node></node>";
-  const std::string anims =
-      Anim("whole", "n/t.X", "0 1", "0 0 0 1 1 1", 2, 3, "LINEAR LINEAR") +
-      Anim("y", "n/t.Y", "0 1", "5 7", 2, 1, "LINEAR LINEAR") +
-      Anim("z", "c/t.X.Z", "0 1", "8 9", 2, 1, "LINEAR LINEAR");
-  const ColladaAnimations a = Read(Doc(anims, nodes));
-  EXPECT_TRUE(a.notes.empty()) << a.notes.front();
-  ASSERT_EQ(a.channels.size(), 3u);
-  ASSERT_EQ(a.nodes.size(), 2u);
-  // n/t.X: the child's <translate sid="t.X">, all three values.
-  EXPECT_EQ(a.channels[0].node, 1);
-  EXPECT_EQ(a.channels[0].element, 0);
-  EXPECT_EQ(a.channels[0].first_value, 0);
-  EXPECT_EQ(a.channels[0].value_count, 3);
-  // n/t.Y: no sid "t.Y", so <translate sid="t">'s Y.
-  EXPECT_EQ(a.channels[1].node, 0);
-  EXPECT_EQ(a.channels[1].first_value, 1);
-  EXPECT_EQ(a.channels[1].value_count, 1);
-  // c/t.X.Z: "t.X" with the selector ".Z".
-  EXPECT_EQ(a.channels[2].node, 1);
-  EXPECT_EQ(a.channels[2].first_value, 2);
-  EXPECT_EQ(a.channels[2].value_count, 1);
+  const std::string whole = Anim("whole", "n/t.X", "0 1", "0 0 0 1 1 1", 2, 3, "LINEAR LINEAR");
+  const std::string y = Anim("y", "n/t.Y", "0 1", "5 7", 2, 1, "LINEAR LINEAR");
+  const std::string z = Anim("z", "c/t.X.Z", "0 1", "8 9", 2, 1, "LINEAR LINEAR");
+  for (const bool parent_first : {true, false}) {
+    const ColladaAnimations a = Read(Doc(parent_first ? whole + y + z : z + y + whole, nodes));
+    EXPECT_TRUE(a.notes.empty()) << a.notes.front();
+    ASSERT_EQ(a.channels.size(), 3u);
+    ASSERT_EQ(a.nodes.size(), 2u);
+    const auto channel = [&](const std::string& target) -> const ColladaChannel& {
+      for (const ColladaChannel& c : a.channels) {
+        if (c.target == target) return c;
+      }
+      ADD_FAILURE() << "no channel " << target;
+      return a.channels.front();
+    };
+    // n/t.X: the child's <translate sid="t.X">, all three values.
+    EXPECT_EQ(channel("n/t.X").node, 1) << parent_first;
+    EXPECT_EQ(channel("n/t.X").element, 0);
+    EXPECT_EQ(channel("n/t.X").first_value, 0);
+    EXPECT_EQ(channel("n/t.X").value_count, 3);
+    // n/t.Y: no sid "t.Y", so <translate sid="t">'s Y.
+    EXPECT_EQ(channel("n/t.Y").node, 0) << parent_first;
+    EXPECT_EQ(channel("n/t.Y").first_value, 1);
+    EXPECT_EQ(channel("n/t.Y").value_count, 1);
+    // c/t.X.Z: "t.X" with the selector ".Z".
+    EXPECT_EQ(channel("c/t.X.Z").node, 1) << parent_first;
+    EXPECT_EQ(channel("c/t.X.Z").first_value, 2);
+    EXPECT_EQ(channel("c/t.X.Z").value_count, 1);
+  }
 }
 
+// Sources shared between inputs: each input still reads all of its numbers
+// (the reader moves an OUTPUT's numbers into its first channel and copies
+// them back for a later reader of the same source).
 TEST(ColladaAnimationTest, SharedSourcesReadTheSameNumbersForEveryInput) {
   const std::string shared =
       "<animation id=\"s\">" + FloatSource("times", "0 1 2", 3) +
