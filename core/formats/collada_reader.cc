@@ -1,9 +1,9 @@
 #include "core/formats/collada_reader.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
-#include <cstdio>
 #include <deque>
 #include <numbers>
 #include <optional>
@@ -34,6 +34,15 @@ constexpr double kRigidTolerance = 1e-6;
 // Controllers may wrap controllers (<morph source="#skin">); at most this
 // many levels are followed.
 constexpr int kMaxControllerChain = 16;
+
+// printf's "%.6g" (std::to_chars with a precision is specified as printf),
+// without printf's cost: a rig of scaled joints has a note for every joint.
+std::string General6(double v) {
+  char buffer[32];
+  const auto [end, ec] =
+      std::to_chars(buffer, buffer + sizeof buffer, v, std::chars_format::general, 6);
+  return std::string(buffer, ec == std::errc() ? end : buffer);
+}
 
 // A scene node after instancing: one per <node> reached from the visual
 // scene (a node placed by two <instance_node>s appears twice).
@@ -586,8 +595,8 @@ Result<void> Reader::BuildJoints(pugi::xml_node root, pugi::xml_node scene) {
         kRigidTolerance) {
       const Eigen::Vector3d sv =
           Eigen::JacobiSVD<Mat3>(joint.stretch).singularValues();
-      char stretch[96];
-      std::snprintf(stretch, sizeof stretch, "%.6g, %.6g, %.6g", sv[0], sv[1], sv[2]);
+      const std::string stretch =
+          General6(sv[0]) + ", " + General6(sv[1]) + ", " + General6(sv[2]);
       Note("joint \"" + joint.name + "\" is not rigid (world stretch " + stretch +
            (linear.determinant() < 0 ? ", mirrored" : "") +
            "): positions keep it, its rest rotation is the nearest rotation");

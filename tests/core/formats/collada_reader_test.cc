@@ -319,7 +319,8 @@ TEST(ColladaReaderTest, ScaleIsBakedIntoChildTranslations) {
                    1e-12);
   EXPECT_VEC3_NEAR(Vec3(0, 0, -2), RestPositions(s).at("child"), 1e-12);
   ASSERT_FALSE(s.notes.empty());
-  EXPECT_NE(s.notes[0].find("\"root\" is not rigid"), std::string::npos) << s.notes[0];
+  EXPECT_NE(s.notes[0].find("\"root\" is not rigid (world stretch 2, 2, 2)"), std::string::npos)
+      << s.notes[0];
 }
 
 TEST(ColladaReaderTest, ChildOfScaledJointIsStretchedToo) {
@@ -332,6 +333,17 @@ TEST(ColladaReaderTest, ChildOfScaledJointIsStretchedToo) {
   EXPECT_VEC3_NEAR(Vec3(0, 3, 0), s.joints[2].model_position_m, 1e-12);
   EXPECT_VEC3_NEAR(Vec3(0, 3, 0), RestPositions(s).at("tip"), 1e-12);
   EXPECT_FALSE(s.joints[1].stretch.isIdentity(1e-6));
+}
+
+// The note on a non-rigid joint gives the stretch's singular values, six
+// significant digits each, largest first, and says when it mirrors.
+TEST(ColladaReaderTest, NonRigidNoteGivesTheStretch) {
+  const ColladaSkeleton s =
+      Read(Doc(Joint("root", "<scale>1 -3.25 0.0001234567</scale>")));
+  ASSERT_EQ(s.notes.size(), 1u);
+  EXPECT_NE(s.notes[0].find("(world stretch 3.25, 1, 0.000123457, mirrored)"),
+            std::string::npos)
+      << s.notes[0];
 }
 
 TEST(ColladaReaderTest, LookatAimsMinusZAtTheInterestPoint) {
