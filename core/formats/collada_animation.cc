@@ -66,9 +66,11 @@ class AnimationReader {
   void Restore(SourceData* d, const ColladaChannel& current) const;
   Result<void> Charge(const SourceData& d, pugi::xml_node accessor);
   Result<void> ResolveTarget(pugi::xml_node channel, ColladaChannel* c, bool* skip);
-  // FindSid(start, sid), sparing the search when `sid` has a '.' or '('
-  // (where a member selector starts) and no element below start has it.
-  pugi::xml_node FindSidPart(pugi::xml_node start, std::string_view sid);
+  // FindSid(start, sid) for `start` at or below the <node> `scope` (the
+  // element a target's id names), sparing the search when `sid` has a '.'
+  // or '(' (where a member selector starts) and no gathered element has it.
+  pugi::xml_node FindSidPart(pugi::xml_node scope, pugi::xml_node start,
+                             std::string_view sid);
   Result<void> ReadClips(pugi::xml_node root);
 
   const ParsedDocument& doc_;
@@ -92,14 +94,15 @@ class AnimationReader {
   // re-reading a large array for each would be quadratic.
   std::unordered_map<const void*, SourceData> sources_[2];
   // The element sids that have a '.' or '(' (almost always none) below the
-  // starts of sid searches so far, and the starts and <node>s gathered from
-  // (everything below one has been gathered). A target's last part
-  // ("rotateX.ANGLE") is first looked up as a whole sid, which would
-  // otherwise search the target node's whole subtree for every channel:
-  // quadratic in a chain of joints. Gathering is linear in the elements
-  // below the targeted nodes, whatever the order of the channels.
+  // <node>s that targets name so far, and those nodes and the ones below
+  // them (each gathered with everything below it). A part of a target with
+  // a '.' ("rotateX.ANGLE") is first looked up as a whole sid, which would
+  // otherwise search the node's whole subtree for every channel: quadratic
+  // in a chain of joints. Gathering visits each element below the targeted
+  // nodes once, whatever the order of the channels; the search still runs
+  // when a gathered element anywhere has the sid.
   std::unordered_set<std::string_view> selector_sids_;  // views into the document
-  std::unordered_set<const void*> walked_;
+  std::unordered_set<const void*> walked_;               // <node> elements
   int64_t clip_channels_ = 0;  // channel entries over all clips
   bool noted_missing_tangents_ = false;
   bool noted_missing_interpolation_ = false;
@@ -363,16 +366,17 @@ pugi::xml_node FindSid(pugi::xml_node start, std::string_view sid) {
   return {};
 }
 
-pugi::xml_node AnimationReader::FindSidPart(pugi::xml_node start, std::string_view sid) {
+pugi::xml_node AnimationReader::FindSidPart(pugi::xml_node scope, pugi::xml_node start,
+                                            std::string_view sid) {
   const auto has_selector_char = [](std::string_view s) {
     return s.find_first_of(".(") != std::string_view::npos;
   };
   if (!has_selector_char(sid)) return FindSid(start, sid);
-  if (walked_.insert(start.internal_object()).second) {
-    // Gather start and everything below it, except the nodes walked
-    // before: they were gathered with everything below them, so each
-    // element is gathered once however the channels are ordered.
-    std::vector<pugi::xml_node> pending{start};
+  if (walked_.insert(scope.internal_object()).second) {
+    // Gather scope and everything below it, except the <node>s gathered
+    // before (with everything below them): each node is walked once, and
+    // each other element with the node it belongs to.
+    std::vector<pugi::xml_node> pending{scope};
     while (!pending.empty()) {
       const pugi::xml_node n = pending.back();
       pending.pop_back();
@@ -385,8 +389,8 @@ pugi::xml_node AnimationReader::FindSidPart(pugi::xml_node start, std::string_vi
       }
     }
   }
-  // Everything below start has been gathered: when no element there has
-  // the sid, FindSid would find none.
+  // Everything below scope, so below start, has been gathered: when no
+  // gathered element has the sid, FindSid would find none.
   if (selector_sids_.count(sid) == 0) return {};
   return FindSid(start, sid);
 }
@@ -475,7 +479,8 @@ Result<void> AnimationReader::ResolveTarget(pugi::xml_node channel, ColladaChann
                             Quoted(id),
                         channel));
   }
-  pugi::xml_node n = it->second;
+  const pugi::xml_node named = it->second;  // every part is looked up below it
+  pugi::xml_node n = named;
   if (!Is(n, "node")) {
     Note("channel " + Quoted(target) + " (line " + std::to_string(c->line) +
          ") animates a <" + std::string(LocalName(n)) +
@@ -489,7 +494,7 @@ Result<void> AnimationReader::ResolveTarget(pugi::xml_node channel, ColladaChann
     const size_t next = rest.find('/');
     std::string_view sid = rest.substr(0, next);
     rest = next == std::string_view::npos ? std::string_view() : rest.substr(next + 1);
-    pugi::xml_node found = FindSidPart(n, sid);
+    pugi::xml_node found = FindSidPart(named, n, sid);
     if (!found && rest.empty()) {
       // The last part may end in a member selector.
       size_t cut = sid.find('(');

@@ -201,6 +201,23 @@ TEST(ColladaAnimationTest, ASidWithADotIsTriedWholeFirst) {
   }
 }
 
+// Every part of a target path may hold a '.': "n/k.1/t.X" is the sid "k.1"
+// below n, then "t" with ".X" below that.
+TEST(ColladaAnimationTest, EveryPathPartMayHoldADot) {
+  const std::string nodes =
+      "<node id=\"n\" name=\"n\"><node sid=\"k.1\" name=\"k\">"
+      "<translate sid=\"t\">1 2 3</translate></node></node>";
+  const ColladaAnimations a =
+      Read(Doc(Anim("x", "n/k.1/t.X", "0 1", "5 7", 2, 1, "LINEAR LINEAR"), nodes));
+  EXPECT_TRUE(a.notes.empty()) << a.notes.front();
+  ASSERT_EQ(a.channels.size(), 1u);
+  ASSERT_EQ(a.nodes.size(), 2u);
+  EXPECT_EQ(a.channels[0].node, 1);
+  EXPECT_EQ(a.channels[0].element, 0);
+  EXPECT_EQ(a.channels[0].first_value, 0);
+  EXPECT_EQ(a.channels[0].value_count, 1);
+}
+
 // Sources shared between inputs: each input still reads all of its numbers
 // (the reader moves an OUTPUT's numbers into its first channel and copies
 // them back for a later reader of the same source).
