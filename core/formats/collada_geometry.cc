@@ -188,7 +188,6 @@ Result<std::vector<int64_t>> GeometryReader::Indices(pugi::xml_node node, int64_
   std::vector<int64_t> out;
   const char* p = text.data();
   const char* const end = p + text.size();
-  const auto is_space = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; };
   const auto is_digit = [](char c) { return static_cast<unsigned>(c - '0') < 10; };
   // The first token that is not an index, as shown in the error; the
   // tokens after it are only counted, so that the limit on indices is
@@ -196,12 +195,12 @@ Result<std::vector<int64_t>> GeometryReader::Indices(pugi::xml_node node, int64_
   std::string bad;
   size_t bad_number = 0, tokens = 0;
   while (p != end) {
-    if (is_space(*p)) {
+    if (ax::IsXmlSpace(*p)) {
       ++p;
       continue;
     }
     const char* const start = p;
-    while (p != end && !is_space(*p)) ++p;
+    while (p != end && !ax::IsXmlSpace(*p)) ++p;
     ++tokens;
     if (!bad.empty()) continue;
     const std::string_view token(start, static_cast<size_t>(p - start));

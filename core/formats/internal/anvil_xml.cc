@@ -147,10 +147,6 @@ class StringWriter : public pugi::xml_writer {
   std::string* out_;
 };
 
-bool IsXmlSpace(char c) {
-  return c == ' ' || c == '\t' || c == '\n' || c == '\r';
-}
-
 }  // namespace
 
 std::string_view TrimXmlSpace(std::string_view text) {

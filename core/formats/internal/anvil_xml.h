@@ -87,6 +87,8 @@ Error NodeError(ErrorCode code, std::string message, const std::string& file,
 // whitespace.
 bool HasNonWhitespaceText(pugi::xml_node node);
 
+// XML white space: space, tab, line feed, carriage return.
+inline bool IsXmlSpace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
 // ASCII whitespace trimmed from both ends.
 std::string_view TrimXmlSpace(std::string_view text);
 

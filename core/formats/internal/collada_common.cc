@@ -50,11 +50,7 @@ std::string Text(pugi::xml_node node) {
   return text;
 }
 
-namespace {
-bool IsXmlSpace(char c) {
-  return c == ' ' || c == '\t' || c == '\n' || c == '\r';
-}
-}  // namespace
+using ax::IsXmlSpace;
 
 std::vector<std::string_view> Tokens(std::string_view text) {
   std::vector<std::string_view> out;
