@@ -45,7 +45,7 @@ class AnimationReader {
  public:
   AnimationReader(const ParsedDocument& doc, const ColladaAnimationOptions& options)
       : doc_(doc), file_(doc.file), utf8_(doc.utf8), lines_(doc.lines()), ids_(doc.ids),
-        options_(options) {}
+        options_(options), node_index_(doc.node_trees().index) {}
 
   Result<ColladaAnimations> Run();
 
@@ -55,7 +55,7 @@ class AnimationReader {
   }
   void Note(std::string note) { out_.notes.push_back(std::move(note)); }
   pugi::xml_node ById(std::string_view url) const;
-  Result<void> ReadNodes(pugi::xml_node root);
+  Result<void> ReadNodes();
   Result<void> ReadAnimation(pugi::xml_node animation, const std::string& id,
                              int depth);
   Result<void> ReadChannel(pugi::xml_node channel, const std::string& animation_id);
@@ -80,8 +80,8 @@ class AnimationReader {
   const IdIndex& ids_;
   ColladaAnimationOptions options_;
   ColladaAnimations out_;
-  // <node> element -> its index in out_.nodes.
-  std::unordered_map<const void*, int> node_index_;
+  // <node> element -> its index in out_.nodes (the node trees' index).
+  const std::unordered_map<const void*, int>& node_index_;
   // Transform element -> its index in its node's elements, for the nodes
   // that channels target (filled on a node's first channel: most elements
   // are never animated).
@@ -110,104 +110,40 @@ class AnimationReader {
 
 pugi::xml_node AnimationReader::ById(std::string_view url) const { return ByUrl(ids_, url); }
 
-// COLLADA puts <node>s in <library_visual_scenes> (under a <visual_scene>)
-// and <library_nodes>, and nodes in nodes. Only those trees are walked: the
-// other libraries (geometry, animations, controllers, ...), a node's other
-// children (instances, <extra>) and their text are most of a document's
-// nodes and hold none.
-Result<void> AnimationReader::ReadNodes(pugi::xml_node root) {
-  struct Pending {
-    pugi::xml_node node;
-    int parent;
-    bool in_visual_scene;
-  };
-  // Pre-order with a stack: children go on last first, so that nodes come
-  // off in document order (parents before children, lines looked up
-  // forwards).
-  std::vector<Pending> stack;
-  const auto push_nodes = [&stack](pugi::xml_node holder, int parent, bool in_visual_scene) {
-    for (pugi::xml_node c = holder.last_child(); c; c = c.previous_sibling()) {
-      if (Is(c, "node")) stack.push_back(Pending{c, parent, in_visual_scene});
-    }
-  };
+// The document's node trees (NodeTrees: read once per document, their
+// numbers shared with the skeleton and geometry readers), with the names,
+// sids and lines the channels and callers look up; the first node whose
+// transform elements do not read, in document order, is the error.
+Result<void> AnimationReader::ReadNodes() {
+  const NodeTrees& trees = doc_.node_trees();
+  out_.nodes.reserve(trees.nodes.size());
   size_t line_cursor = 0;
-  std::string storage;
-  const auto read_trees = [&](pugi::xml_node holder, bool in_visual_scene) -> Result<void> {
-    push_nodes(holder, -1, in_visual_scene);
-    while (!stack.empty()) {
-      const Pending p = stack.back();
-      stack.pop_back();
-      const pugi::xml_node n = p.node;
-      ColladaNode node;
-      const NodeNames names = NamesOf(n);
-      node.id = names.id;
-      node.sid = names.sid;
-      node.name = names.name;
-      node.line = lines_.LineOf(n, &line_cursor);
-      node.parent = p.parent;
-      node.in_visual_scene = p.in_visual_scene;
-      const int index = static_cast<int>(out_.nodes.size());
-      node_index_[n.internal_object()] = index;
-      size_t count = 0, values = 0;
-      for (pugi::xml_node c = n.first_child(); c; c = c.next_sibling()) {
-        if (c.type() != pugi::node_element) continue;
-        const size_t expected = TransformValueCount(LocalName(c));
-        count += expected != 0;
-        values += expected;
-      }
-      if (values > static_cast<size_t>(std::numeric_limits<int>::max())) {
-        return Fail(ErrorAt(ErrorCode::kUnsupported,
-                            "the node's transform elements hold more than " +
-                                std::to_string(std::numeric_limits<int>::max()) + " numbers",
-                            n));
-      }
-      node.elements.reserve(count);
-      // Every element's numbers go onto one list, the node's values.
-      NumberList list;
-      list.values.reserve(values);
-      for (pugi::xml_node c = n.first_child(); c; c = c.next_sibling()) {
-        if (c.type() != pugi::node_element) continue;
-        const std::string_view kind = LocalName(c);
-        const size_t expected = TransformValueCount(kind);
-        if (expected == 0) continue;
-        ColladaTransformElement e;
-        e.kind = std::string(kind);
-        e.sid = c.attribute("sid").value();
-        e.line = lines_.LineOf(c, &line_cursor);
-        const size_t first = list.values.size();
-        ReadNumberList(TextView(c, &storage), &list, expected);
-        const size_t read = list.values.size() - first;
-        if (read != expected) {
-          return Fail(ErrorAt(ErrorCode::kParse,
-                              "<" + e.kind + "> needs " + std::to_string(expected) +
-                                  " numbers, has " + std::to_string(read),
-                              c));
-        }
-        if (!list.bad.empty()) {
-          return Fail(ErrorAt(ErrorCode::kParse,
-                              "<" + e.kind + ">: " + Quoted(list.bad.front()) +
-                                  " is not a finite number",
-                              c));
-        }
-        e.first = static_cast<int>(first);
-        e.count = static_cast<int>(expected);
-        node.elements.push_back(std::move(e));
-      }
-      node.values = std::move(list.values);
-      out_.nodes.push_back(std::move(node));
-      push_nodes(n, index, p.in_visual_scene);
+  for (const NodeTrees::Node& t : trees.nodes) {
+    if (t.error) return Fail(*t.error);
+    ColladaNode& node = out_.nodes.emplace_back();
+    const NodeNames names = NamesOf(t.xml);
+    node.id = names.id;
+    node.sid = names.sid;
+    node.name = names.name;
+    node.line = lines_.LineOf(t.xml, &line_cursor);
+    node.parent = t.parent;
+    node.in_visual_scene = t.in_visual_scene;
+    if (t.element_count == 0) continue;
+    const auto first = trees.elements.begin() + static_cast<ptrdiff_t>(t.first_element);
+    const auto last = first + static_cast<ptrdiff_t>(t.element_count);
+    const size_t first_value = first->first_value;
+    node.elements.reserve(t.element_count);
+    for (auto e = first; e != last; ++e) {
+      ColladaTransformElement& out = node.elements.emplace_back();
+      out.kind = std::string(e->kind);
+      out.sid = e->xml.attribute("sid").value();
+      out.line = lines_.LineOf(e->xml, &line_cursor);
+      out.first = static_cast<int>(e->first_value - first_value);
+      out.count = static_cast<int>(e->count);
     }
-    return {};
-  };
-  for (pugi::xml_node lib = root.first_child(); lib; lib = lib.next_sibling()) {
-    if (Is(lib, "library_nodes")) {
-      if (auto r = read_trees(lib, false); !r) return r;
-    } else if (Is(lib, "library_visual_scenes")) {
-      for (pugi::xml_node scene = lib.first_child(); scene; scene = scene.next_sibling()) {
-        if (!Is(scene, "visual_scene")) continue;
-        if (auto r = read_trees(scene, true); !r) return r;
-      }
-    }
+    const auto values = trees.values.begin();
+    node.values.assign(values + static_cast<ptrdiff_t>(first_value),
+                       values + static_cast<ptrdiff_t>((last - 1)->first_value + (last - 1)->count));
   }
   return {};
 }
@@ -833,7 +769,7 @@ Result<ColladaAnimations> AnimationReader::Run() {
   out_.unit_m = header.unit_m;
   out_.up_axis = header.up_axis;
   out_.document_to_model = header.document_to_model;
-  if (auto r = ReadNodes(root); !r) return Fail(r.error());
+  if (auto r = ReadNodes(); !r) return Fail(r.error());
   elements_indexed_.assign(out_.nodes.size(), false);
   for (pugi::xml_node lib = root.first_child(); lib; lib = lib.next_sibling()) {
     if (!Is(lib, "library_animations")) continue;

@@ -1039,7 +1039,7 @@ Result<void> GeometryReader::Walk(pugi::xml_node node, const Mat4& parent_world,
                        " nodes after instancing",
                    node));
   }
-  auto local = NodeLocalMatrix(node, file_, utf8_);
+  auto local = TreeNodeLocal(doc_, node);
   if (!local) return Fail(local.error());
   const Mat4 world = parent_world * *local;
   const int index = scene_count_++;

@@ -140,7 +140,7 @@ Result<std::vector<double>> Reader::Numbers(pugi::xml_node node,
 }
 
 Result<Mat4> Reader::NodeLocal(pugi::xml_node node) const {
-  return NodeLocalMatrix(node, file_, utf8_);
+  return TreeNodeLocal(doc_, node);
 }
 
 Result<void> Reader::Walk(pugi::xml_node node, int parent,

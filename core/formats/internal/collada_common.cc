@@ -177,7 +177,12 @@ bool PlainDecimal(const char* p, const char* end, double* value, const char** st
 }  // namespace
 
 void ReadNumberList(std::string_view text, NumberList* out, size_t expected) {
-  out->values.reserve(out->values.size() + std::min(expected, text.size() / 2 + 1));
+  // Room for what the text can hold, growing geometrically: callers read
+  // many short lists onto one.
+  const size_t wanted = out->values.size() + std::min(expected, text.size() / 2 + 1);
+  if (wanted > out->values.capacity()) {
+    out->values.reserve(std::max(wanted, 2 * out->values.capacity()));
+  }
   const char* p = text.data();
   const char* const end = text.data() + text.size();
   while (p != end) {
@@ -633,6 +638,126 @@ int64_t LineIndex::LineOf(pugi::xml_node node, size_t* cursor) const {
 const LineIndex& ParsedDocument::lines() const {
   std::call_once(lines_once_, [this] { lines_.emplace(utf8); });
   return *lines_;
+}
+
+int NodeTrees::Find(pugi::xml_node node) const {
+  const auto it = index.find(node.internal_object());
+  return it == index.end() ? -1 : it->second;
+}
+
+namespace {
+
+// The transform elements of tree node `n` (the trees' last node), their
+// numbers onto the trees' values, up to the first that does not read.
+void ReadTreeNodeElements(const ParsedDocument& doc, pugi::xml_node n, std::string* storage,
+                          NodeTrees* trees) {
+  NodeTrees::Node& node = trees->nodes.back();
+  node.first_element = trees->elements.size();
+  const size_t first_value = trees->values.size();
+  NumberList list;
+  list.values.swap(trees->values);  // read onto the end of the trees' values
+  for (pugi::xml_node c = n.first_child(); c; c = c.next_sibling()) {
+    if (c.type() != pugi::node_element) continue;
+    const std::string_view kind = LocalName(c);
+    const size_t expected = TransformValueCount(kind);
+    if (expected == 0) continue;
+    const size_t first = list.values.size();
+    if (first - first_value + expected > static_cast<size_t>(std::numeric_limits<int>::max())) {
+      node.error = At(ErrorCode::kUnsupported,
+                      "the node's transform elements hold more than " +
+                          std::to_string(std::numeric_limits<int>::max()) + " numbers",
+                      doc.file, doc.utf8, n);
+      break;
+    }
+    ReadNumberList(TextView(c, storage), &list, expected);
+    const size_t read = list.values.size() - first;
+    if (read != expected) {
+      node.error = At(ErrorCode::kParse,
+                      "<" + std::string(kind) + "> needs " + std::to_string(expected) +
+                          " numbers, has " + std::to_string(read),
+                      doc.file, doc.utf8, c);
+      list.values.resize(first);
+      break;
+    }
+    if (!list.bad.empty()) {
+      node.error = At(ErrorCode::kParse,
+                      "<" + std::string(kind) + ">: \"" + std::string(list.bad.front()) +
+                          "\" is not a finite number",
+                      doc.file, doc.utf8, c);
+      list.values.resize(first);
+      break;
+    }
+    trees->elements.push_back(NodeTrees::Element{c, kind, first, expected});
+  }
+  list.values.swap(trees->values);
+  node.element_count = trees->elements.size() - node.first_element;
+}
+
+NodeTrees ReadNodeTrees(const ParsedDocument& doc) {
+  NodeTrees trees;
+  struct Pending {
+    pugi::xml_node node;
+    int parent;
+    bool in_visual_scene;
+  };
+  // Pre-order with a stack: children go on last first, so that nodes come
+  // off in document order (parents before children).
+  std::vector<Pending> stack;
+  const auto push_nodes = [&stack](pugi::xml_node holder, int parent, bool in_visual_scene) {
+    for (pugi::xml_node c = holder.last_child(); c; c = c.previous_sibling()) {
+      if (Is(c, "node")) stack.push_back(Pending{c, parent, in_visual_scene});
+    }
+  };
+  std::string storage;
+  const auto read_trees = [&](pugi::xml_node holder, bool in_visual_scene) {
+    push_nodes(holder, -1, in_visual_scene);
+    while (!stack.empty()) {
+      const Pending p = stack.back();
+      stack.pop_back();
+      const int index = static_cast<int>(trees.nodes.size());
+      trees.index.emplace(p.node.internal_object(), index);
+      NodeTrees::Node& node = trees.nodes.emplace_back();
+      node.xml = p.node;
+      node.parent = p.parent;
+      node.in_visual_scene = p.in_visual_scene;
+      ReadTreeNodeElements(doc, p.node, &storage, &trees);
+      push_nodes(p.node, index, p.in_visual_scene);
+    }
+  };
+  for (pugi::xml_node lib = doc.root.first_child(); lib; lib = lib.next_sibling()) {
+    if (Is(lib, "library_nodes")) {
+      read_trees(lib, false);
+    } else if (Is(lib, "library_visual_scenes")) {
+      for (pugi::xml_node scene = lib.first_child(); scene; scene = scene.next_sibling()) {
+        if (Is(scene, "visual_scene")) read_trees(scene, true);
+      }
+    }
+  }
+  return trees;
+}
+
+}  // namespace
+
+const NodeTrees& ParsedDocument::node_trees() const {
+  std::call_once(trees_once_,
+                 [this] { trees_ = std::make_unique<NodeTrees>(ReadNodeTrees(*this)); });
+  return *trees_;
+}
+
+Result<Mat4> TreeNodeLocal(const ParsedDocument& doc, pugi::xml_node node) {
+  const NodeTrees& trees = doc.node_trees();
+  const int i = trees.Find(node);
+  if (i < 0) return NodeLocalMatrix(node, doc.file, doc.utf8);
+  const NodeTrees::Node& n = trees.nodes[static_cast<size_t>(i)];
+  Mat4 local = Mat4::Identity();
+  for (size_t k = n.first_element; k < n.first_element + n.element_count; ++k) {
+    const NodeTrees::Element& e = trees.elements[k];
+    auto m = TransformMatrix(e.kind, trees.values.data() + e.first_value);
+    if (!m) return Fail(At(ErrorCode::kParse, std::move(m.error()), doc.file, doc.utf8, e.xml));
+    local = local * *m;
+  }
+  if (n.error) return Fail(*n.error);
+  return local;
 }
 
 Result<void> ParseDocument(std::string_view bytes, ParsedDocument* out) {

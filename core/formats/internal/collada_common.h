@@ -9,12 +9,13 @@
 // elements. Messages are the ones users see; keep them stable.
 //
 // Thread safety: pure functions (LineIndex is a plain value); a const
-// ParsedDocument may be read from several threads (its line index is built
-// once, under std::call_once).
+// ParsedDocument may be read from several threads (its line index and its
+// node trees are built once each, under std::call_once).
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -191,6 +192,42 @@ class LineIndex {
   size_t size_ = 0;
 };
 
+// The node trees of a document, read once for every reader: each <node>
+// child of a <visual_scene> in <library_visual_scenes> and of
+// <library_nodes>, and their <node> children, down, in document order, each
+// with the numbers of its transform elements. The animation reader's
+// ColladaAnimations::nodes are these nodes; the skeleton and geometry
+// readers multiply their numbers into local matrices (TreeNodeLocal)
+// instead of reading each node's text again.
+//
+// A node whose elements do not all read (a wrong count of numbers, a number
+// that is not finite, more numbers than an int counts) keeps the elements
+// before the bad one and the error, which a reader gives when it reaches
+// that node: building the table never fails.
+struct NodeTrees {
+  struct Node {
+    pugi::xml_node xml;
+    int parent = -1;  // the enclosing <node>'s index, -1 at a tree's top
+    bool in_visual_scene = false;
+    size_t first_element = 0;  // into `elements`
+    size_t element_count = 0;  // the elements that read
+    std::optional<Error> error;
+  };
+  struct Element {
+    pugi::xml_node xml;
+    std::string_view kind;  // its local name (a view into the document)
+    size_t first_value = 0;  // into `values`
+    size_t count = 0;        // TransformValueCount(kind)
+  };
+  std::vector<Node> nodes;
+  std::vector<Element> elements;
+  std::vector<double> values;
+  std::unordered_map<const void*, int> index;  // <node> element -> node
+
+  // The node of a <node> element, -1 for one outside the trees.
+  int Find(pugi::xml_node node) const;
+};
+
 // A document parsed once for every reader (ColladaDocument holds one; the
 // one-call Read* functions make a private one that views their bytes):
 // LoadDocument, ReadHeader and IndexIds, in that order, with their errors.
@@ -211,11 +248,20 @@ struct ParsedDocument {
 
   // The line index of utf8, built on first use (safe from several threads).
   const LineIndex& lines() const;
+  // The node trees of root, read on first use (safe from several threads).
+  const NodeTrees& node_trees() const;
 
  private:
   mutable std::once_flag lines_once_;
   mutable std::optional<LineIndex> lines_;
+  mutable std::once_flag trees_once_;
+  mutable std::unique_ptr<NodeTrees> trees_;
 };
+
+// A <node>'s local matrix, as NodeLocalMatrix gives it (errors included),
+// from the document's node trees; a node outside them (which only an
+// <instance_node> against the schema reaches) is read from its text.
+Result<Mat4> TreeNodeLocal(const ParsedDocument& doc, pugi::xml_node node);
 
 // Parses `bytes` into *out (whose `file` is set): out->utf8 views `bytes`
 // when they are UTF-8, so they must outlive *out (pass out->storage to

@@ -549,6 +549,46 @@ TEST(ColladaReaderTest, WrongNumberCountSaysWhere) {
             "/COLLADA/library_visual_scenes[1]/visual_scene[1]/node[1]/rotate[1]");
 }
 
+// The node trees' numbers are read once per document, for every reader;
+// a bad element is an error where a reader reaches its node, in document
+// order within the node.
+TEST(ColladaReaderTest, TransformErrorsComeWhereTheWalkReachesThem) {
+  // A library node that nothing instances may be broken: the skeleton
+  // never reaches it (the animation reader, which reads every node tree,
+  // says where it is).
+  const std::string unused =
+      "<library_nodes><node id=\"spare\"><rotate>0 0 1</rotate></node></library_nodes>";
+  const ColladaSkeleton s = Read(Doc(Joint("a", "<translate>1 0 0</translate>"), unused));
+  ASSERT_EQ(s.joints.size(), 1u);
+  EXPECT_VEC3_NEAR(Vec3(1, 0, 0), s.joints[0].model_position_m, 1e-12);
+  // Placed, it is the error, at its element.
+  const Error placed = ReadError(
+      Doc(Joint("a", "<translate>1 0 0</translate>", "<instance_node url=\"#spare\"/>"), unused));
+  EXPECT_NE(placed.message.find("<rotate> needs 4 numbers, has 3"), std::string::npos)
+      << placed.message;
+  EXPECT_EQ(placed.element_path, "/COLLADA/library_nodes[1]/node[1]/rotate[1]");
+  // A zero rotation axis before a short element: the first one is the
+  // error, as the elements come.
+  const Error first = ReadError(
+      Doc(Joint("a", "<rotate>0 0 0 30</rotate><translate>1 0</translate>")));
+  EXPECT_NE(first.message.find("<rotate> has a zero axis"), std::string::npos) << first.message;
+  const Error second = ReadError(
+      Doc(Joint("a", "<translate>1 0</translate><rotate>0 0 0 30</rotate>")));
+  EXPECT_NE(second.message.find("<translate> needs 3 numbers, has 2"), std::string::npos)
+      << second.message;
+  // A node outside the node trees (in an <extra>), which only an
+  // <instance_node> against the schema reaches, is read from its text.
+  const ColladaSkeleton odd = Read(Doc(
+      "<node id=\"holder\"><instance_node url=\"#odd\"/><extra><technique profile=\"x\">" +
+      Joint("odd", "<translate>0 2 0</translate><rotate>0 0 1 90</rotate>",
+            Joint("tip", "<translate>1 0 0</translate>")) +
+      "</technique></extra></node>"));
+  ASSERT_EQ(odd.joints.size(), 2u);
+  EXPECT_VEC3_NEAR(Vec3(0, 2, 0), odd.joints[0].model_position_m, 1e-12);
+  // The tip: 1 along the odd node's x, which the rotation turned onto +y.
+  EXPECT_VEC3_NEAR(Vec3(0, 3, 0), odd.joints[1].model_position_m, 1e-12);
+}
+
 TEST(ColladaReaderTest, MalformedInputFailsPrecisely) {
   EXPECT_EQ(ReadError(Doc(Joint("a", "<translate>1 x 0</translate>"))).code, ErrorCode::kParse);
   EXPECT_EQ(ReadError(Doc(Joint("a", "<translate>1 nan 0</translate>"))).code, ErrorCode::kParse);
