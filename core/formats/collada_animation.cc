@@ -34,12 +34,41 @@ struct SourceData {
   int64_t count = 0;
   int64_t stride = 1;
   std::vector<double> numbers;      // count * stride, for float_array
-  std::vector<std::string> names;   // count * stride, for Name_array
+  // For a Name_array (only INTERPOLATION reads one): count * stride
+  // interpolations, -1 for a name posebridge does not read (the token is
+  // looked up again for the error, at `first_name` + its index).
+  std::vector<int8_t> interpolations;
+  size_t first_name = 0;
   pugi::xml_node array;             // the array element (for errors)
   // The channel (index into ColladaAnimations::channels) that `numbers`
   // were moved into as its values, or -1 while they are here.
   int taken_by = -1;
 };
+
+// The interpolation each whitespace-separated token of a Name_array names,
+// as a ColladaInterpolation value, or -1 for another name.
+std::vector<int8_t> InterpolationCodes(std::string_view text) {
+  std::vector<int8_t> codes;
+  size_t i = 0;
+  while (true) {
+    while (i < text.size() && ax::IsXmlSpace(text[i])) ++i;
+    if (i == text.size()) break;
+    const size_t start = i;
+    while (i < text.size() && !ax::IsXmlSpace(text[i])) ++i;
+    const std::string_view name = text.substr(start, i - start);
+    ColladaInterpolation code;
+    if (name == "LINEAR") code = ColladaInterpolation::kLinear;
+    else if (name == "STEP") code = ColladaInterpolation::kStep;
+    else if (name == "BEZIER") code = ColladaInterpolation::kBezier;
+    else if (name == "HERMITE") code = ColladaInterpolation::kHermite;
+    else {
+      codes.push_back(-1);
+      continue;
+    }
+    codes.push_back(static_cast<int8_t>(code));
+  }
+  return codes;
+}
 
 class AnimationReader {
  public:
@@ -224,9 +253,9 @@ Result<SourceData*> AnimationReader::ReadSource(pugi::xml_node input, bool names
   // Names are split below; numbers are read here in one pass, and only the
   // accessor's range of them has to be numbers.
   NumberList list;
-  std::vector<std::string_view> name_tokens;
+  std::vector<int8_t> codes;  // one per token of a Name_array
   if (names) {
-    name_tokens = Tokens(text);
+    codes = InterpolationCodes(text);
   } else {
     // The array's count attribute, when it is right, saves regrowing.
     int64_t declared = 0;
@@ -234,7 +263,7 @@ Result<SourceData*> AnimationReader::ReadSource(pugi::xml_node input, bool names
     ReadNumberList(text, &list, static_cast<size_t>(std::max<int64_t>(declared, 0)));
   }
   const auto size =
-      static_cast<int64_t>(names ? name_tokens.size() : list.values.size());
+      static_cast<int64_t>(names ? codes.size() : list.values.size());
   // offset + count * stride <= size, without overflow.
   if (offset > size || d.stride > size + 1 ||
       (d.count > 0 && d.count > (size - offset) / d.stride)) {
@@ -250,8 +279,13 @@ Result<SourceData*> AnimationReader::ReadSource(pugi::xml_node input, bool names
   const auto n = static_cast<size_t>(d.count * d.stride);
   const auto first = static_cast<size_t>(offset);
   if (names) {
-    d.names.reserve(n);
-    for (size_t i = 0; i < n; ++i) d.names.emplace_back(name_tokens[first + i]);
+    d.first_name = first;
+    if (first == 0 && n == codes.size()) {
+      d.interpolations = std::move(codes);
+    } else {
+      const auto begin = codes.begin() + static_cast<ptrdiff_t>(first);
+      d.interpolations.assign(begin, begin + static_cast<ptrdiff_t>(n));
+    }
   } else {
     if (const auto bad = FirstBad(list, first, n)) {
       return Fail(ErrorAt(ErrorCode::kParse,
@@ -578,19 +612,19 @@ Result<void> AnimationReader::ReadChannel(pugi::xml_node channel,
     const SourceData* interp = *read_interp;
     if (auto r = check_count(*interp, inputs[2]); !r) return Fail(r.error());
     for (int64_t k = 0; k < keys; ++k) {
-      const std::string& name = interp->names[static_cast<size_t>(k * interp->stride)];
-      ColladaInterpolation& i = c.interpolations[static_cast<size_t>(k)];
-      if (name == "LINEAR") i = ColladaInterpolation::kLinear;
-      else if (name == "STEP") i = ColladaInterpolation::kStep;
-      else if (name == "BEZIER") i = ColladaInterpolation::kBezier;
-      else if (name == "HERMITE") i = ColladaInterpolation::kHermite;
-      else {
+      const auto index = static_cast<size_t>(k * interp->stride);
+      const int8_t code = interp->interpolations[index];
+      if (code < 0) {
+        std::string storage;
+        const std::vector<std::string_view> tokens = Tokens(TextView(interp->array, &storage));
         return Fail(ErrorAt(ErrorCode::kUnsupported,
-                            "interpolation " + Quoted(name) + " (key " + std::to_string(k) +
+                            "interpolation " + Quoted(tokens[interp->first_name + index]) +
+                                " (key " + std::to_string(k) +
                                 ") is not supported: posebridge reads LINEAR, STEP, "
                                 "BEZIER and HERMITE",
                             interp->array));
       }
+      c.interpolations[static_cast<size_t>(k)] = static_cast<ColladaInterpolation>(code);
     }
   } else if (!noted_missing_interpolation_) {
     noted_missing_interpolation_ = true;

@@ -314,6 +314,35 @@ TEST(ColladaAnimationTest, WholeValueTargetsNeedTheElementStride) {
 
 // Interpolation ---------------------------------------------------------------
 
+// Interpolation names are read through their accessor: only the names it
+// selects (offset, stride) count, and an unknown one among them is the
+// error, by name and key.
+TEST(ColladaAnimationTest, InterpolationNamesComeThroughTheAccessor) {
+  const auto through_accessor = [](const std::string& names) {
+    std::string a = Anim("s", "n/t.X", "1 2", "10 20", 2, 1, "LINEAR LINEAR");
+    const std::string from =
+        "<Name_array id=\"s-interp-a\" count=\"2\">LINEAR LINEAR</Name_array>"
+        "<technique_common><accessor source=\"#s-interp-a\" count=\"2\">";
+    const std::string to = "<Name_array id=\"s-interp-a\" count=\"5\">" + names +
+                           "</Name_array><technique_common><accessor source=\"#s-interp-a\" "
+                           "count=\"2\" offset=\"1\" stride=\"2\">";
+    const size_t at = a.find(from);
+    EXPECT_NE(at, std::string::npos);
+    if (at != std::string::npos) a.replace(at, from.size(), to);
+    return Doc(a, kNode);
+  };
+  const ColladaAnimations a = Read(through_accessor(" CARDINAL STEP X\nLINEAR Y "));
+  ASSERT_EQ(a.channels.size(), 1u);
+  EXPECT_EQ(a.channels[0].interpolations,
+            (std::vector<ColladaInterpolation>{ColladaInterpolation::kStep,
+                                               ColladaInterpolation::kLinear}));
+  const Error e = ReadError(through_accessor("CARDINAL STEP X BSPLINE Y"));
+  EXPECT_EQ(e.code, ErrorCode::kUnsupported);
+  EXPECT_NE(e.message.find("interpolation \"BSPLINE\" (key 1) is not supported"),
+            std::string::npos)
+      << e.message;
+}
+
 TEST(ColladaAnimationTest, LinearAndStepHoldTheEndsAndInterpolate) {
   const std::string anims =
       Anim("l", "n/t.X", "1 2 4", "10 20 0", 3, 1, "LINEAR LINEAR LINEAR") +
