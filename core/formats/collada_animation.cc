@@ -148,7 +148,7 @@ Result<void> AnimationReader::ReadNodes() {
   out_.nodes.reserve(trees.nodes.size());
   size_t line_cursor = 0;
   for (const NodeTrees::Node& t : trees.nodes) {
-    if (t.error) return Fail(*t.error);
+    if (t.problem) return Fail(TreeNodeError(doc_, *t.problem));
     ColladaNode& node = out_.nodes.emplace_back();
     const NodeNames names = NamesOf(t.xml);
     node.id = names.id;

@@ -649,8 +649,7 @@ namespace {
 
 // The transform elements of tree node `n` (the trees' last node), their
 // numbers onto the trees' values, up to the first that does not read.
-void ReadTreeNodeElements(const ParsedDocument& doc, pugi::xml_node n, std::string* storage,
-                          NodeTrees* trees) {
+void ReadTreeNodeElements(pugi::xml_node n, std::string* storage, NodeTrees* trees) {
   NodeTrees::Node& node = trees->nodes.back();
   node.first_element = trees->elements.size();
   const size_t first_value = trees->values.size();
@@ -663,27 +662,30 @@ void ReadTreeNodeElements(const ParsedDocument& doc, pugi::xml_node n, std::stri
     if (expected == 0) continue;
     const size_t first = list.values.size();
     if (first - first_value + expected > static_cast<size_t>(std::numeric_limits<int>::max())) {
-      node.error = At(ErrorCode::kUnsupported,
-                      "the node's transform elements hold more than " +
-                          std::to_string(std::numeric_limits<int>::max()) + " numbers",
-                      doc.file, doc.utf8, n);
+      node.problem = NodeTrees::Problem{
+          ErrorCode::kUnsupported,
+          "the node's transform elements hold more than " +
+              std::to_string(std::numeric_limits<int>::max()) + " numbers",
+          n};
       break;
     }
     ReadNumberList(TextView(c, storage), &list, expected);
     const size_t read = list.values.size() - first;
     if (read != expected) {
-      node.error = At(ErrorCode::kParse,
-                      "<" + std::string(kind) + "> needs " + std::to_string(expected) +
-                          " numbers, has " + std::to_string(read),
-                      doc.file, doc.utf8, c);
+      node.problem = NodeTrees::Problem{ErrorCode::kParse,
+                                        "<" + std::string(kind) + "> needs " +
+                                            std::to_string(expected) + " numbers, has " +
+                                            std::to_string(read),
+                                        c};
       list.values.resize(first);
       break;
     }
     if (!list.bad.empty()) {
-      node.error = At(ErrorCode::kParse,
-                      "<" + std::string(kind) + ">: \"" + std::string(list.bad.front()) +
-                          "\" is not a finite number",
-                      doc.file, doc.utf8, c);
+      node.problem = NodeTrees::Problem{ErrorCode::kParse,
+                                        "<" + std::string(kind) + ">: \"" +
+                                            std::string(list.bad.front()) +
+                                            "\" is not a finite number",
+                                        c};
       list.values.resize(first);
       break;
     }
@@ -720,7 +722,7 @@ NodeTrees ReadNodeTrees(const ParsedDocument& doc) {
       node.xml = p.node;
       node.parent = p.parent;
       node.in_visual_scene = p.in_visual_scene;
-      ReadTreeNodeElements(doc, p.node, &storage, &trees);
+      ReadTreeNodeElements(p.node, &storage, &trees);
       push_nodes(p.node, index, p.in_visual_scene);
     }
   };
@@ -756,8 +758,12 @@ Result<Mat4> TreeNodeLocal(const ParsedDocument& doc, pugi::xml_node node) {
     if (!m) return Fail(At(ErrorCode::kParse, std::move(m.error()), doc.file, doc.utf8, e.xml));
     local = local * *m;
   }
-  if (n.error) return Fail(*n.error);
+  if (n.problem) return Fail(TreeNodeError(doc, *n.problem));
   return local;
+}
+
+Error TreeNodeError(const ParsedDocument& doc, const NodeTrees::Problem& problem) {
+  return At(problem.code, problem.message, doc.file, doc.utf8, problem.at);
 }
 
 Result<void> ParseDocument(std::string_view bytes, ParsedDocument* out) {

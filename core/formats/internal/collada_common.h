@@ -202,16 +202,23 @@ class LineIndex {
 //
 // A node whose elements do not all read (a wrong count of numbers, a number
 // that is not finite, more numbers than an int counts) keeps the elements
-// before the bad one and the error, which a reader gives when it reaches
-// that node: building the table never fails.
+// before the bad one and what was wrong, which a reader gives when it
+// reaches that node (TreeNodeError): building the table never fails, and
+// locating an error (its line and element path) is paid for only when a
+// reader reports it, not for every broken node of a hostile document.
 struct NodeTrees {
+  struct Problem {
+    ErrorCode code = ErrorCode::kParse;
+    std::string message;
+    pugi::xml_node at;  // the element (or node) the error is located at
+  };
   struct Node {
     pugi::xml_node xml;
     int parent = -1;  // the enclosing <node>'s index, -1 at a tree's top
     bool in_visual_scene = false;
     size_t first_element = 0;  // into `elements`
     size_t element_count = 0;  // the elements that read
-    std::optional<Error> error;
+    std::optional<Problem> problem;
   };
   struct Element {
     pugi::xml_node xml;
@@ -257,6 +264,9 @@ struct ParsedDocument {
   mutable std::once_flag trees_once_;
   mutable std::unique_ptr<NodeTrees> trees_;
 };
+
+// The located error of a tree node whose elements do not all read.
+Error TreeNodeError(const ParsedDocument& doc, const NodeTrees::Problem& problem);
 
 // A <node>'s local matrix, as NodeLocalMatrix gives it (errors included),
 // from the document's node trees; a node outside them (which only an

@@ -23,6 +23,7 @@
 
 #include "cli/common.h"
 #include "core/animation/key_pose_track.h"
+#include "core/formats/collada_animation.h"
 #include "core/formats/collada_writer.h"
 #include "core/formats/internal/collada_common.h"
 #include "core/kinematics/forward_kinematics.h"
@@ -708,6 +709,25 @@ TEST(ColladaReaderTest, ManyInstancesOfOneJointAreRenamedQuickly) {
   EXPECT_EQ(s.joints[1].name, "l0");
   EXPECT_EQ(s.joints[2].name, "j_2");
   EXPECT_EQ(s.joints.back().name, "j_32767");
+}
+
+TEST(ColladaReaderTest, ManyBrokenNodesNothingPlacesReadQuickly) {
+  // 200,000 library nodes with a short <translate>, none placed: the
+  // skeleton never reaches them, and the animation reader reports the
+  // first. Each used to be located (line and element path, scanning the
+  // document) when the node trees were read: some ten minutes.
+  std::string lib = "<library_nodes>\n";
+  for (int i = 0; i < 200000; ++i) lib += "<node><translate>1</translate></node>\n";
+  lib += "</library_nodes>";
+  const std::string doc = Doc(Joint("a", "<translate>1 0 0</translate>"), lib);
+  const ColladaSkeleton s = Read(doc);
+  ASSERT_EQ(s.joints.size(), 1u);
+  auto animations = ReadColladaAnimations(doc, "test.dae");
+  ASSERT_FALSE(animations.has_value());
+  EXPECT_NE(animations.error().message.find("<translate> needs 3 numbers, has 1"),
+            std::string::npos)
+      << animations.error().message;
+  EXPECT_EQ(animations.error().line, 5);  // Doc() puts the libraries on line 4
 }
 
 TEST(ColladaReaderTest, SkinsInstancedManyTimesResolveQuickly) {
