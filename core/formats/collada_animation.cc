@@ -45,27 +45,16 @@ struct SourceData {
   int taken_by = -1;
 };
 
-// The interpolation each whitespace-separated token of a Name_array names,
-// as a ColladaInterpolation value, or -1 for another name.
+// The interpolation each token of a Name_array names, as a
+// ColladaInterpolation value, or -1 for another name.
 std::vector<int8_t> InterpolationCodes(std::string_view text) {
-  std::vector<int8_t> codes;
-  size_t i = 0;
-  while (true) {
-    while (i < text.size() && ax::IsXmlSpace(text[i])) ++i;
-    if (i == text.size()) break;
-    const size_t start = i;
-    while (i < text.size() && !ax::IsXmlSpace(text[i])) ++i;
-    const std::string_view name = text.substr(start, i - start);
-    ColladaInterpolation code;
-    if (name == "LINEAR") code = ColladaInterpolation::kLinear;
-    else if (name == "STEP") code = ColladaInterpolation::kStep;
-    else if (name == "BEZIER") code = ColladaInterpolation::kBezier;
-    else if (name == "HERMITE") code = ColladaInterpolation::kHermite;
-    else {
-      codes.push_back(-1);
-      continue;
-    }
-    codes.push_back(static_cast<int8_t>(code));
+  const std::vector<std::string_view> names = Tokens(text);
+  std::vector<int8_t> codes(names.size(), -1);
+  for (size_t i = 0; i < names.size(); ++i) {
+    if (names[i] == "LINEAR") codes[i] = static_cast<int8_t>(ColladaInterpolation::kLinear);
+    else if (names[i] == "STEP") codes[i] = static_cast<int8_t>(ColladaInterpolation::kStep);
+    else if (names[i] == "BEZIER") codes[i] = static_cast<int8_t>(ColladaInterpolation::kBezier);
+    else if (names[i] == "HERMITE") codes[i] = static_cast<int8_t>(ColladaInterpolation::kHermite);
   }
   return codes;
 }

@@ -377,6 +377,23 @@ Error At(ErrorCode code, std::string message, const std::string& file,
 
 namespace {
 
+// What is wrong with the numbers of element <kind>, read onto `list` from
+// value `first` on (its `bad` holding this element's only): "" when there
+// are `expected` of them (any count when 0), all finite.
+std::string ElementNumbersProblem(std::string_view kind, size_t expected, const NumberList& list,
+                                  size_t first) {
+  const size_t read = list.values.size() - first;
+  if (expected != 0 && read != expected) {
+    return "<" + std::string(kind) + "> needs " + std::to_string(expected) + " numbers, has " +
+           std::to_string(read);
+  }
+  if (!list.bad.empty()) {
+    return "<" + std::string(kind) + ">: \"" + std::string(list.bad.front()) +
+           "\" is not a finite number";
+  }
+  return {};
+}
+
 // ElementNumbers into `list`, cleared first so that its room is reused.
 Result<void> ReadElementNumbers(pugi::xml_node node, size_t expected, NumberList* list,
                                 const std::string& file, std::string_view utf8) {
@@ -384,17 +401,9 @@ Result<void> ReadElementNumbers(pugi::xml_node node, size_t expected, NumberList
   list->values.clear();
   list->bad.clear();
   ReadNumberList(TextView(node, &storage), list, expected);
-  if (expected != 0 && list->values.size() != expected) {
-    return Fail(At(ErrorCode::kParse,
-                   "<" + std::string(LocalName(node)) + "> needs " + std::to_string(expected) +
-                       " numbers, has " + std::to_string(list->values.size()),
-                   file, utf8, node));
-  }
-  if (!list->bad.empty()) {
-    return Fail(At(ErrorCode::kParse,
-                   "<" + std::string(LocalName(node)) + ">: \"" + std::string(list->bad.front()) +
-                       "\" is not a finite number",
-                   file, utf8, node));
+  if (std::string problem = ElementNumbersProblem(LocalName(node), expected, *list, 0);
+      !problem.empty()) {
+    return Fail(At(ErrorCode::kParse, std::move(problem), file, utf8, node));
   }
   return {};
 }
@@ -670,22 +679,9 @@ void ReadTreeNodeElements(pugi::xml_node n, std::string* storage, NodeTrees* tre
       break;
     }
     ReadNumberList(TextView(c, storage), &list, expected);
-    const size_t read = list.values.size() - first;
-    if (read != expected) {
-      node.problem = NodeTrees::Problem{ErrorCode::kParse,
-                                        "<" + std::string(kind) + "> needs " +
-                                            std::to_string(expected) + " numbers, has " +
-                                            std::to_string(read),
-                                        c};
-      list.values.resize(first);
-      break;
-    }
-    if (!list.bad.empty()) {
-      node.problem = NodeTrees::Problem{ErrorCode::kParse,
-                                        "<" + std::string(kind) + ">: \"" +
-                                            std::string(list.bad.front()) +
-                                            "\" is not a finite number",
-                                        c};
+    if (std::string problem = ElementNumbersProblem(kind, expected, list, first);
+        !problem.empty()) {
+      node.problem = NodeTrees::Problem{ErrorCode::kParse, std::move(problem), c};
       list.values.resize(first);
       break;
     }
