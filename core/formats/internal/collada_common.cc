@@ -249,9 +249,17 @@ Mat3 NearestRotation(const Mat3& linear) {
   // Most joints are rigid: a rotation to rounding (columns orthonormal to
   // 1e-14, det > 0) is its own polar factor to within ~1e-14, so the SVD
   // (most of the cost of a joint) is skipped.
-  if ((linear.transpose() * linear - Mat3::Identity()).cwiseAbs().maxCoeff() < 1e-14 &&
-      linear.determinant() > 0.0) {
+  const Mat3 gram = linear.transpose() * linear;
+  if ((gram - Mat3::Identity()).cwiseAbs().maxCoeff() < 1e-14 && linear.determinant() > 0.0) {
     return linear;
+  }
+  // A document's <unit> scales every world matrix (Maya writes centimetres):
+  // a rotation times s, to the same tolerance relative to s^2, is that
+  // rotation divided by s.
+  const double s2 = gram.trace() / 3.0;
+  if (std::isnormal(s2) && (gram / s2 - Mat3::Identity()).cwiseAbs().maxCoeff() < 1e-14 &&
+      linear.determinant() > 0.0) {
+    return linear / std::sqrt(s2);
   }
   const Eigen::JacobiSVD<Mat3> svd(linear,
                                    Eigen::ComputeFullU | Eigen::ComputeFullV);

@@ -107,6 +107,18 @@ TEST(ColladaReaderTest, NearestRotationIsOrthonormal) {
   }
   EXPECT_LT((NearestRotation(off) - r).cwiseAbs().maxCoeff(), 1e-9);
   EXPECT_LT((NearestRotation(2.5 * r) - r).cwiseAbs().maxCoeff(), 1e-14);
+  // Uniformly scaled (a document in centimetres), the rotation comes back
+  // without the SVD: the same to rounding, orthonormal.
+  for (const double s : {0.01, 2.54, 1e-100, 1e100}) {
+    const Eigen::Matrix3d n = NearestRotation(s * r);
+    EXPECT_LT((n - r).cwiseAbs().maxCoeff(), 1e-15) << s;
+    EXPECT_LT((n.transpose() * n - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff(), 1e-15);
+  }
+  // Scaled, but also sheared or mirrored: the polar decomposition as before.
+  const Eigen::Matrix3d sheared = 0.01 * off;
+  EXPECT_LT((NearestRotation(sheared) - NearestRotation(off)).cwiseAbs().maxCoeff(), 1e-14);
+  const Eigen::Matrix3d n = NearestRotation(0.01 * mirrored);
+  EXPECT_NEAR(n.determinant(), 1.0, 1e-14);
 }
 
 // The document-order line look-up agrees with the plain one whatever the
