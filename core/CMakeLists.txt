@@ -22,7 +22,7 @@ add_library(pb_core
   formats/collada_animation.cc
   formats/collada_geometry.cc
   formats/anvil_spec.cc formats/anvil_annotation.cc formats/internal/anvil_xml.cc
-  formats/eaf_writer.cc formats/bvh_writer.cc
+  formats/eaf_writer.cc formats/eaf_reader.cc formats/bvh_writer.cc
   view/camera.cc
 )
 target_include_directories(pb_core PUBLIC ${PROJECT_SOURCE_DIR})

@@ -29,7 +29,7 @@ fi
 if [[ $(id -u) -eq 0 ]]; then scripts/install-deps.sh --fuzz; fi
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DPB_BUILD_TESTS=OFF -DPB_BUILD_FUZZERS=ON -DPB_WITH_HIDAPI=OFF >/dev/null
-targets=(hid_recording_fuzz report_descriptor_fuzz puppet_decoder_fuzz mapping_file_fuzz anvil_annotation_fuzz anvil_spec_fuzz collada_reader_fuzz evemu_fuzz libinput_recording_fuzz tuio_fuzz calibration_file_fuzz)
+targets=(hid_recording_fuzz report_descriptor_fuzz puppet_decoder_fuzz mapping_file_fuzz anvil_annotation_fuzz anvil_spec_fuzz collada_reader_fuzz eaf_reader_fuzz evemu_fuzz libinput_recording_fuzz tuio_fuzz calibration_file_fuzz)
 cmake --build build-fuzz -j"$(nproc)" --target "${targets[@]}"
 
 shared=../shared/data
@@ -52,6 +52,7 @@ seed mapping_file_fuzz examples/*.map
 seed anvil_annotation_fuzz examples/*.anvil "$shared"/anvil/*/*.anvil
 seed anvil_spec_fuzz examples/*.xml "$shared"/anvil/*/*.xml
 seed collada_reader_fuzz examples/*.dae tests/fuzz/seeds/*.dae "$shared"/collada/*.dae "$shared"/collada/*/*.dae "$shared"/collada/*/*/*.dae
+seed eaf_reader_fuzz tests/fuzz/seeds/*.eaf "$shared"/elan/*.eaf
 seed calibration_file_fuzz examples/*.cal
 seed evemu_fuzz "$shared"/recordings/evemu/*.e* "$shared"/recordings/evemu/*.desc
 seed libinput_recording_fuzz examples/*.yml

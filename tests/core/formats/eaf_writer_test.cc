@@ -29,6 +29,7 @@
 #include <nlohmann/json.hpp>
 #include <pugixml.hpp>
 
+#include "core/formats/eaf_reader.h"
 #include "core/io/file.h"
 #include "core/skeleton/default_humanoid.h"
 #include "tests/helpers/test_data.h"
@@ -176,6 +177,54 @@ void Index(const std::string& text, Eaf* eaf) {
 }
 
 int64_t Ms(double t_s) { return std::llround(t_s * 1000.0); }
+
+// ReadEaf (core/formats/eaf_reader.h) reads the export back as the plain
+// index above sees it: every tier, annotation, value, time and link.
+void ExpectReadsBack(const std::string& text, const Eaf& eaf) {
+  Result<EafDocument> doc = ReadEaf(text, "export.eaf");
+  ASSERT_TRUE(doc) << doc.error().ToString();
+  ASSERT_EQ(doc->tiers.size(), eaf.tier_order.size());
+  for (size_t i = 0; i < doc->tiers.size(); ++i) {
+    const EafTier& tier = doc->tiers[i];
+    EXPECT_EQ(tier.id, eaf.tier_order[i]);
+    EXPECT_EQ(tier.parent, eaf.tiers.at(tier.id).attribute("PARENT_REF").value());
+    const std::vector<Ann>& expected = eaf.by_tier.at(tier.id);
+    ASSERT_EQ(tier.annotations.size(), expected.size()) << tier.id;
+    for (size_t k = 0; k < expected.size(); ++k) {
+      const EafAnnotation& a = tier.annotations[k];
+      const Ann& e = expected[k];
+      EXPECT_EQ(a.id, e.id);
+      EXPECT_EQ(a.value, e.value) << a.id;
+      EXPECT_EQ(a.cve_ref, e.cve_ref) << a.id;
+      EXPECT_EQ(a.alignable, e.aligned) << a.id;
+      EXPECT_EQ(a.ref, e.parent_id) << a.id;
+      // A referring annotation has the times of the one it refers to.
+      const Ann* timed = &e;
+      while (!timed->aligned) timed = &eaf.by_id.at(timed->parent_id);
+      EXPECT_EQ(a.start_ms, timed->begin_ms) << a.id;
+      EXPECT_EQ(a.end_ms, timed->end_ms) << a.id;
+      EXPECT_TRUE(a.start_aligned && a.end_aligned) << a.id;
+    }
+  }
+  size_t links = 0;
+  for (const EafRefLinkSet& set : doc->link_sets) {
+    for (const EafRefLink& link : set.links) {
+      ++links;
+      const pugi::xml_node l = eaf.links.at(link.id);
+      EXPECT_EQ(link.group, std::string_view(l.name()) == "GROUP_REF_LINK");
+      EXPECT_EQ(link.ref1, l.attribute("REF1").value());
+      EXPECT_EQ(link.ref2, l.attribute("REF2").value());
+      std::string refs;
+      for (const std::string& r : link.refs) refs += (refs.empty() ? "" : " ") + r;
+      EXPECT_EQ(refs, l.attribute("REFS").value());
+      EXPECT_EQ(link.type, l.attribute("REF_TYPE").value());
+      EXPECT_EQ(link.value, l.text().get());
+    }
+  }
+  EXPECT_EQ(links, eaf.links.size());
+  EXPECT_EQ(doc->vocabularies.size(), eaf.cvs.size());
+  EXPECT_TRUE(doc->notes.empty()) << doc->notes.front();
+}
 
 // ---------------------------------------------------------------------------
 // The synthetic fixture.
@@ -419,6 +468,8 @@ TEST_F(SynthEafTest, AccessorsReportValuesLinksAndReferences) {
 
 // ---------------------------------------------------------------------------
 // The mapping, on the synthetic fixture.
+
+TEST_F(SynthEafTest, ReadsBack) { ExpectReadsBack(out_.text, eaf_); }
 
 TEST_F(SynthEafTest, ValidatesAgainstTheEaf30Schema) {
   PB_REQUIRE_SCHEMA_CHECK();
@@ -774,6 +825,8 @@ class TwoPeopleTest : public ::testing::Test {
   EafExport out_;
   Eaf eaf_;
 };
+
+TEST_F(TwoPeopleTest, ReadsBack) { ExpectReadsBack(out_.text, eaf_); }
 
 TEST_F(TwoPeopleTest, ValidatesAgainstTheEaf30Schema) {
   PB_REQUIRE_SCHEMA_CHECK();
