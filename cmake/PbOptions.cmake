@@ -15,6 +15,19 @@ function(pb_target_defaults target)
     -Wnull-dereference -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
   if(PB_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
+    # GCC 12 at -O3 (the Release build type) warns inside libstdc++'s own
+    # inlined code: -Wrestrict in std::string's operator+ (GCC bug 105329),
+    # -Wmaybe-uninitialized on a std::optional read after its has_value()
+    # check (bug 80635), -Wnull-dereference in std::vector's constructor.
+    # Each site was checked; they stay warnings there, not errors. -O2
+    # (RelWithDebInfo, what the scripts and CI build) has none of them.
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND
+       CMAKE_CXX_COMPILER_VERSION VERSION_GREATER_EQUAL 12 AND
+       CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+      target_compile_options(${target} PRIVATE
+        $<$<CONFIG:Release>:-Wno-error=restrict -Wno-error=maybe-uninitialized
+                            -Wno-error=null-dereference>)
+    endif()
   endif()
 endfunction()
 
