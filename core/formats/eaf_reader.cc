@@ -531,8 +531,10 @@ Result<void> EafReader::ResolveReferring(size_t t) {
 
   // Each parent's children: first the one without PREVIOUS_ANNOTATION, then
   // each the next of the one before; the parent's time is split evenly.
-  std::vector<EafAnnotation> ordered;
-  ordered.reserve(tier.annotations.size());
+  // The annotations are moved into their new order only at the end: until
+  // then the checks read any of them by its old place.
+  std::vector<size_t> sequence;
+  sequence.reserve(tier.annotations.size());
   std::vector<bool> placed(tier.annotations.size(), false);
   for (auto& [parent_index, children] : groups) {
     std::unordered_map<std::string_view, size_t> next;  // previous id -> child
@@ -589,12 +591,15 @@ Result<void> EafReader::ResolveReferring(size_t t) {
       a.end_aligned = k + 1 == n && p.end_aligned;
     }
     for (size_t c : order) placed[c] = true;
-    for (size_t c : order) ordered.push_back(std::move(tier.annotations[c]));
+    sequence.insert(sequence.end(), order.begin(), order.end());
   }
   // Alignable annotations on a symbolic tier (not ELAN's) stay, at the end.
   for (size_t i = 0; i < tier.annotations.size(); ++i) {
-    if (!placed[i]) ordered.push_back(std::move(tier.annotations[i]));
+    if (!placed[i]) sequence.push_back(i);
   }
+  std::vector<EafAnnotation> ordered;
+  ordered.reserve(tier.annotations.size());
+  for (size_t i : sequence) ordered.push_back(std::move(tier.annotations[i]));
   tier.annotations = std::move(ordered);
   // Child tiers and errors find these annotations by their new places.
   std::vector<AnnotationPlace> places;

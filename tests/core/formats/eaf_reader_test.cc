@@ -385,6 +385,15 @@ std::vector<BadCase> BadCases() {
            Tier("s", "split", "t", Ref("m1", "a1") + Ref("m2", "a1", "", "a1")) + kTypes),
        ErrorCode::kNotFound,
        "annotation \"m2\": PREVIOUS_ANNOTATION=\"a1\" names no annotation under", "\"m2\""},
+      {"PreviousUnderAnotherParent",
+       Doc(slots +
+           Tier("t", "free", "", Aligned("a1", "ts1", "ts2") + Aligned("a2", "ts2", "ts3")) +
+           Tier("s", "split", "t",
+                Ref("m1", "a1") + Ref("m2", "a2") + Ref("m3", "a2", "", "m1")) +
+           kTypes),
+       ErrorCode::kNotFound,
+       "annotation \"m3\": PREVIOUS_ANNOTATION=\"m1\" names no annotation under \"a2\"",
+       "ANNOTATION_ID=\"m3\""},
       {"BranchingChain",
        Doc(slots + free_tier +
            Tier("s", "split", "t",
