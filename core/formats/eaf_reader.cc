@@ -7,6 +7,7 @@
 #include <pugixml.hpp>
 #include <string>
 #include <unordered_map>
+#include <unordered_set>
 #include <utility>
 
 #include "core/formats/internal/anvil_xml.h"
@@ -258,7 +259,9 @@ Result<void> EafReader::ReadVocabulary(pugi::xml_node cv) {
     out_.notes.push_back(file_ + ":" + std::to_string(LineOf(cv)) + ": controlled vocabulary " +
                          Quoted(v.id) + " is external (EXT_REF): its entries are not read");
   }
+  std::vector<pugi::xml_node> entry_nodes;
   for (pugi::xml_node c = cv.first_child(); c; c = c.next_sibling()) {
+    if (Is(c, "CV_ENTRY") || Is(c, "CV_ENTRY_ML")) entry_nodes.push_back(c);
     if (Is(c, "DESCRIPTION")) {
       if (v.description.empty()) v.description = TextOf(c);
     } else if (Is(c, "CV_ENTRY")) {  // EAF 2.7
@@ -292,7 +295,7 @@ Result<void> EafReader::ReadVocabulary(pugi::xml_node cv) {
     if (!ids.emplace(entries[i].id, i).second) {
       return Fail(Err("controlled vocabulary " + Quoted(out_.vocabularies.back().id) + ": entry " +
                           Quoted(entries[i].id) + " is declared twice",
-                      cv));
+                      entry_nodes[i]));
     }
   }
   return {};
@@ -428,23 +431,29 @@ Result<void> EafReader::CheckTierGraph() {
 Result<void> EafReader::ResolveAlignable(size_t t) {
   EafTier& tier = out_.tiers[t];
   const std::vector<AnnotationPlace>& places = places_[t];
-  size_t i = 0;
+  // The alignable annotations in time order: by their first slot's place in
+  // TIME_ORDER (which ELAN keeps in time order, unaligned slots included),
+  // whatever their order on the tier.
+  std::vector<size_t> by_time;
+  for (size_t i = 0; i < places.size(); ++i) {
+    if (tier.annotations[i].alignable) by_time.push_back(i);
+  }
+  std::stable_sort(by_time.begin(), by_time.end(), [&places](size_t a, size_t b) {
+    return places[a].slot1 < places[b].slot1;
+  });
+  size_t first = 0;
   std::vector<size_t> chain;  // slots of one run, in order
-  while (i < places.size()) {
-    if (!tier.annotations[i].alignable) {
-      ++i;
-      continue;
-    }
+  while (first < by_time.size()) {
     chain.clear();
-    chain.push_back(places[i].slot1);
-    size_t j = i;
+    chain.push_back(places[by_time[first]].slot1);
+    size_t last = first;
     for (;;) {
-      chain.push_back(places[j].slot2);
-      if (j + 1 >= places.size() || !tier.annotations[j + 1].alignable ||
-          places[j + 1].slot1 != places[j].slot2) {
+      chain.push_back(places[by_time[last]].slot2);
+      if (last + 1 >= by_time.size() ||
+          places[by_time[last + 1]].slot1 != places[by_time[last]].slot2) {
         break;
       }
-      ++j;
+      ++last;
     }
     // Fill each run of unknown slots from its known neighbours.
     for (size_t k = 0; k < chain.size();) {
@@ -474,7 +483,8 @@ Result<void> EafReader::ResolveAlignable(size_t t) {
       }
       k = end;
     }
-    for (size_t k = i; k <= j; ++k) {
+    for (size_t r = first; r <= last; ++r) {
+      const size_t k = by_time[r];
       EafAnnotation& a = tier.annotations[k];
       const Slot& s1 = slots_[places[k].slot1];
       const Slot& s2 = slots_[places[k].slot2];
@@ -490,7 +500,7 @@ Result<void> EafReader::ResolveAlignable(size_t t) {
             places[k].node));
       }
     }
-    i = j + 1;
+    first = last + 1;
   }
   return {};
 }
@@ -575,7 +585,17 @@ Result<void> EafReader::ResolveReferring(size_t t) {
       c = it == next.end() ? kNone : it->second;
     }
     if (first == kNone || order.size() != children.size()) {
-      const size_t at = first == kNone ? children.front() : children.back();
+      // The first child (in the document) that the chain does not reach.
+      size_t at = children.front();
+      if (first != kNone) {
+        const std::unordered_set<size_t> reached(order.begin(), order.end());
+        for (size_t c : children) {
+          if (reached.count(c) == 0) {
+            at = c;
+            break;
+          }
+        }
+      }
       return Fail(Err("the annotations under " + Quoted(tier.annotations[at].ref) + " on tier " +
                           Quoted(tier.id) +
                           ": their PREVIOUS_ANNOTATIONs form no single chain from a first one",
@@ -661,7 +681,7 @@ Result<void> EafReader::ReadLinkSet(pugi::xml_node node) {
       link.ref2 = Attr(c, "REF2");
       link.directionality = Attr(c, "DIRECTIONALITY");
     } else {
-      std::string_view refs = Attr(c, "REFS");
+      std::string_view refs = c.attribute("REFS").value();  // pugixml's buffer
       while (true) {
         refs = TrimXmlSpace(refs);
         if (refs.empty()) break;

@@ -164,6 +164,29 @@ TEST(EafReader, UnalignedSlotsAreSpacedEvenlyAlongTheirTier) {
   EXPECT_EQ(sub->annotations[1].end_ms, 300);
 }
 
+// The runs follow TIME_ORDER, not the order the tier lists its annotations
+// in (the schema does not require time order there); the list itself stays
+// in document order.
+TEST(EafReader, UnalignedSlotsFollowTimeOrderWhateverTheTiersOrder) {
+  const std::string text =
+      Doc(Slots({0, -1, -1, 300}) +
+          Tier("t", "free", "",
+               Aligned("a1", "ts1", "ts2") + Aligned("a3", "ts3", "ts4") +
+                   Aligned("a2", "ts2", "ts3")) +
+          kTypes);
+  const EafDocument doc = Read(text);
+  ASSERT_EQ(doc.tiers.size(), 1u);
+  const std::vector<EafAnnotation>& a = doc.tiers[0].annotations;
+  ASSERT_EQ(a.size(), 3u);
+  EXPECT_EQ(a[0].id, "a1");
+  EXPECT_EQ(a[1].id, "a3");
+  EXPECT_EQ(a[0].end_ms, 100);
+  EXPECT_EQ(a[1].start_ms, 200);
+  EXPECT_EQ(a[2].start_ms, 100);
+  EXPECT_EQ(a[2].end_ms, 200);
+  EXPECT_TRUE(doc.notes.empty());
+}
+
 TEST(EafReader, AnUnalignedSlotWithoutAnAlignedNeighbourIsNoted) {
   const std::string text =
       Doc(Slots({100, -1}) + Tier("t", "free", "", Aligned("a1", "ts1", "ts2")) + kTypes);
@@ -288,14 +311,14 @@ TEST(EafReader, Utf16WithAByteOrderMarkReadsTheSame) {
   std::string utf16 = "\xFE\xFF";
   for (size_t i = 0; i < text.size();) {
     // The text is ASCII but for two code points of at most three bytes.
-    uint32_t cp = static_cast<unsigned char>(text[i]);
+    const auto byte = [&text](size_t k) -> uint32_t { return static_cast<unsigned char>(text[k]); };
+    uint32_t cp = byte(i);
     size_t n = 1;
-    if (cp >= 0xE0) {
-      cp = ((cp & 0x0F) << 12) | ((static_cast<unsigned char>(text[i + 1]) & 0x3F) << 6) |
-           (static_cast<unsigned char>(text[i + 2]) & 0x3F);
+    if (cp >= 0xE0u) {
+      cp = ((cp & 0x0Fu) << 12) | ((byte(i + 1) & 0x3Fu) << 6) | (byte(i + 2) & 0x3Fu);
       n = 3;
-    } else if (cp >= 0xC0) {
-      cp = ((cp & 0x1F) << 6) | (static_cast<unsigned char>(text[i + 1]) & 0x3F);
+    } else if (cp >= 0xC0u) {
+      cp = ((cp & 0x1Fu) << 6) | (byte(i + 1) & 0x3Fu);
       n = 2;
     }
     utf16 += static_cast<char>(cp >> 8);
@@ -405,7 +428,7 @@ std::vector<BadCase> BadCases() {
            Tier("s", "split", "t",
                 Ref("m1", "a1") + Ref("m2", "a1", "", "m3") + Ref("m3", "a1", "", "m2")) +
            kTypes),
-       ErrorCode::kParse, "form no single chain from a first one", "ANNOTATION_ID=\"m3\""},
+       ErrorCode::kParse, "form no single chain from a first one", "ANNOTATION_ID=\"m2\""},
       {"CveRefWithoutVocabulary",
        Doc(slots + Tier("t", "free", "", Aligned("a1", "ts1", "ts2", "", " CVE_REF=\"c1\"")) +
            kTypes),
@@ -420,10 +443,10 @@ std::vector<BadCase> BadCases() {
        "\"a1\""},
       {"DuplicateEntry",
        Doc("<CONTROLLED_VOCABULARY CV_ID=\"cv\">\n<CV_ENTRY_ML CVE_ID=\"c1\"><CVE_VALUE "
-           "LANG_REF=\"und\">x</CVE_VALUE></CV_ENTRY_ML><CV_ENTRY_ML CVE_ID=\"c1\"><CVE_VALUE "
+           "LANG_REF=\"und\">x</CVE_VALUE></CV_ENTRY_ML>\n<CV_ENTRY_ML CVE_ID=\"c1\"><CVE_VALUE "
            "LANG_REF=\"und\">y</CVE_VALUE></CV_ENTRY_ML></CONTROLLED_VOCABULARY>\n"),
        ErrorCode::kParse, "controlled vocabulary \"cv\": entry \"c1\" is declared twice",
-       "<CONTROLLED_VOCABULARY CV_ID"},
+       ">y<"},
       {"LinkToNothing",
        Doc(slots + free_tier + kTypes +
            "<REF_LINK_SET LINK_SET_ID=\"s\">\n<CROSS_REF_LINK REF_LINK_ID=\"r1\" REF1=\"a1\" "
