@@ -431,76 +431,92 @@ Result<void> EafReader::CheckTierGraph() {
 Result<void> EafReader::ResolveAlignable(size_t t) {
   EafTier& tier = out_.tiers[t];
   const std::vector<AnnotationPlace>& places = places_[t];
-  // The alignable annotations in time order: by their first slot's place in
-  // TIME_ORDER (which ELAN keeps in time order, unaligned slots included),
-  // whatever their order on the tier.
-  std::vector<size_t> by_time;
+  // Runs of annotations that share boundary slots (one ends where the next
+  // starts), found by the slots themselves: neither the tier's order nor
+  // TIME_ORDER's has to be the time order. A run starts at each annotation
+  // that no other one leads into, earliest first slot first; what is left
+  // (runs that loop back) starts anywhere.
+  std::vector<size_t> alignable;
   for (size_t i = 0; i < places.size(); ++i) {
-    if (tier.annotations[i].alignable) by_time.push_back(i);
+    if (tier.annotations[i].alignable) alignable.push_back(i);
   }
-  std::stable_sort(by_time.begin(), by_time.end(), [&places](size_t a, size_t b) {
-    return places[a].slot1 < places[b].slot1;
-  });
-  size_t first = 0;
+  std::stable_sort(alignable.begin(), alignable.end(),
+                   [&places](size_t a, size_t b) { return places[a].slot1 < places[b].slot1; });
+  std::unordered_map<size_t, std::vector<size_t>> starting;  // slot -> annotations
+  std::unordered_map<size_t, size_t> ending;                 // slot -> how many end there
+  for (size_t i : alignable) {
+    starting[places[i].slot1].push_back(i);
+    ++ending[places[i].slot2];
+  }
+  std::unordered_map<size_t, size_t> cursor;  // slot -> first unvisited of starting[slot]
+  std::vector<bool> visited(places.size(), false);
+  const auto next_after = [&](size_t i) -> size_t {
+    const auto it = starting.find(places[i].slot2);
+    if (it == starting.end()) return kNone;
+    size_t& c = cursor[places[i].slot2];
+    while (c < it->second.size() && visited[it->second[c]]) ++c;
+    return c < it->second.size() ? it->second[c] : kNone;
+  };
+  const auto led_into = [&](size_t i) {
+    const auto it = ending.find(places[i].slot1);
+    const size_t self = places[i].slot2 == places[i].slot1 ? 1 : 0;
+    return it != ending.end() && it->second > self;
+  };
   std::vector<size_t> chain;  // slots of one run, in order
-  while (first < by_time.size()) {
-    chain.clear();
-    chain.push_back(places[by_time[first]].slot1);
-    size_t last = first;
-    for (;;) {
-      chain.push_back(places[by_time[last]].slot2);
-      if (last + 1 >= by_time.size() ||
-          places[by_time[last + 1]].slot1 != places[by_time[last]].slot2) {
-        break;
+  for (const bool loops : {false, true}) {
+    for (size_t head : alignable) {
+      if (visited[head] || (!loops && led_into(head))) continue;
+      chain.assign(1, places[head].slot1);
+      for (size_t i = head; i != kNone && !visited[i]; i = next_after(i)) {
+        visited[i] = true;
+        if (places[i].slot2 != chain.back()) chain.push_back(places[i].slot2);
       }
-      ++last;
-    }
-    // Fill each run of unknown slots from its known neighbours.
-    for (size_t k = 0; k < chain.size();) {
-      if (slots_[chain[k]].ms) {
-        ++k;
-        continue;
-      }
-      size_t end = k;
-      while (end < chain.size() && !slots_[chain[end]].ms) ++end;
-      const std::optional<int64_t> before = k > 0 ? slots_[chain[k - 1]].ms : std::nullopt;
-      const std::optional<int64_t> after =
-          end < chain.size() ? slots_[chain[end]].ms : std::nullopt;
-      if (!before || !after) {
-        const int64_t edge = before ? *before : after ? *after : 0;
-        out_.notes.push_back(file_ + ":" + std::to_string(LineOf(slots_[chain[k]].node)) +
-                             ": tier " + Quoted(tier.id) + ": time slot " +
-                             Quoted(Attr(slots_[chain[k]].node, "TIME_SLOT_ID")) +
-                             " has no time and no aligned slot on one side; it is placed at " +
-                             std::to_string(edge) + " ms");
-        for (size_t m = k; m < end; ++m) slots_[chain[m]].ms = edge;
-      } else {
-        const int64_t steps = static_cast<int64_t>(end - k + 1);
-        for (size_t m = k; m < end; ++m) {
-          const auto n = static_cast<int64_t>(m - k + 1);
-          slots_[chain[m]].ms = *before + (*after - *before) * n / steps;
+      // Fill each run of unknown slots from its known neighbours.
+      for (size_t k = 0; k < chain.size();) {
+        if (slots_[chain[k]].ms) {
+          ++k;
+          continue;
         }
+        size_t end = k;
+        while (end < chain.size() && !slots_[chain[end]].ms) ++end;
+        const std::optional<int64_t> before = k > 0 ? slots_[chain[k - 1]].ms : std::nullopt;
+        const std::optional<int64_t> after =
+            end < chain.size() ? slots_[chain[end]].ms : std::nullopt;
+        if (!before || !after) {
+          const int64_t edge = before ? *before : after ? *after : 0;
+          out_.notes.push_back(file_ + ":" + std::to_string(LineOf(slots_[chain[k]].node)) +
+                               ": tier " + Quoted(tier.id) + ": time slot " +
+                               Quoted(Attr(slots_[chain[k]].node, "TIME_SLOT_ID")) +
+                               " has no time and no aligned slot on one side; it is placed at " +
+                               std::to_string(edge) + " ms");
+          for (size_t m = k; m < end; ++m) slots_[chain[m]].ms = edge;
+        } else {
+          const int64_t steps = static_cast<int64_t>(end - k + 1);
+          for (size_t m = k; m < end; ++m) {
+            const auto n = static_cast<int64_t>(m - k + 1);
+            slots_[chain[m]].ms = *before + (*after - *before) * n / steps;
+          }
+        }
+        k = end;
       }
-      k = end;
     }
-    for (size_t r = first; r <= last; ++r) {
-      const size_t k = by_time[r];
-      EafAnnotation& a = tier.annotations[k];
-      const Slot& s1 = slots_[places[k].slot1];
-      const Slot& s2 = slots_[places[k].slot2];
-      a.start_ms = *s1.ms;
-      a.end_ms = *s2.ms;
-      a.start_aligned = s1.aligned;
-      a.end_aligned = s2.aligned;
-      if (a.end_ms < a.start_ms) {
-        return Fail(Err(
-            "annotation " + Quoted(a.id) + " ends (" + Quoted(Attr(s2.node, "TIME_SLOT_ID")) +
-                ", " + std::to_string(a.end_ms) + " ms) before it starts (" +
-                Quoted(Attr(s1.node, "TIME_SLOT_ID")) + ", " + std::to_string(a.start_ms) + " ms)",
-            places[k].node));
-      }
+  }
+  // Every slot of the tier has a time now.
+  for (size_t k : alignable) {
+    EafAnnotation& a = tier.annotations[k];
+    const Slot& s1 = slots_[places[k].slot1];
+    const Slot& s2 = slots_[places[k].slot2];
+    a.start_ms = *s1.ms;
+    a.end_ms = *s2.ms;
+    a.start_aligned = s1.aligned;
+    a.end_aligned = s2.aligned;
+    if (a.end_ms < a.start_ms) {
+      return Fail(Err("annotation " + Quoted(a.id) + " ends (" +
+                          Quoted(Attr(s2.node, "TIME_SLOT_ID")) + ", " + std::to_string(a.end_ms) +
+                          " ms) before it starts (" + Quoted(Attr(s1.node, "TIME_SLOT_ID")) + ", " +
+                          std::to_string(a.start_ms) + " ms)",
+                      places[k].node));
     }
-    first = last + 1;
   }
   return {};
 }
@@ -692,10 +708,9 @@ Result<void> EafReader::ReadLinkSet(pugi::xml_node node) {
       }
     }
     if (annotations_.count(link.id) != 0 || !link_ids_.emplace(link.id, c).second) {
-      return Fail(Err("REF_LINK_ID=" + Quoted(link.id) +
-                          " is used twice (an ID is unique in a "
-                          "document)",
-                      c));
+      return Fail(Err(
+          "REF_LINK_ID=" + Quoted(link.id) + " is used twice (by another link or by an annotation)",
+          c));
     }
     set.links.push_back(std::move(link));
     nodes.push_back(c);

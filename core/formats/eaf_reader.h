@@ -7,8 +7,11 @@
 //   - an ALIGNABLE_ANNOTATION spans its two time slots. A slot without
 //     TIME_VALUE (ELAN leaves the inner boundaries of a subdivision
 //     unaligned until the annotator drags them) gets its time by even
-//     spacing between the aligned slots around it on the same tier, as ELAN
-//     shows it; `start_aligned` / `end_aligned` say which times were given.
+//     spacing between the slots with a time around it, along the tier's run
+//     of annotations that share boundary slots, as ELAN shows it. Parent
+//     tiers are read before their children, and a slot keeps the time the
+//     first tier to reach it gave it. `start_aligned` / `end_aligned` say
+//     which times were given.
 //   - a REF_ANNOTATION refers to an annotation on its tier's parent tier.
 //     On a Symbolic_Association tier it has that annotation's times; on a
 //     Symbolic_Subdivision tier the parent's interval is split evenly among
@@ -74,8 +77,10 @@ struct EafTier {
   // From the linguistic type.
   EafConstraint constraint = EafConstraint::kNone;
   std::string vocabulary;  // CONTROLLED_VOCABULARY_REF ("" for none)
-  // In document order, except on a Symbolic_Subdivision tier, where each
-  // parent's children follow their PREVIOUS_ANNOTATION chain.
+  // In document order, except on a Symbolic_Subdivision tier: there each
+  // parent's children follow their PREVIOUS_ANNOTATION chain, the parents
+  // in the order of their first child in the document (and any alignable
+  // annotation, which ELAN does not write there, comes last).
   std::vector<EafAnnotation> annotations;
   int64_t line = 0;
 };
@@ -94,7 +99,7 @@ struct EafVocabularyEntry {
 
 struct EafVocabulary {
   std::string id;           // CV_ID
-  std::string description;  // the first DESCRIPTION (or the attribute)
+  std::string description;  // the DESCRIPTION attribute (EAF 2.7), else the first element
   bool external = false;    // EXT_REF: the entries live elsewhere
   std::vector<EafVocabularyEntry> entries;
 };
@@ -143,7 +148,8 @@ struct EafDocument {
   const EafVocabulary* FindVocabulary(std::string_view id) const;
 };
 
-// Reads an EAF document (UTF-8, or UTF-16 with a byte-order mark).
+// Reads an EAF document: UTF-8 (what ELAN writes), UTF-16 with or without a
+// byte-order mark, or ISO-8859-1 when its XML declaration says so.
 // `file_for_errors` goes into errors and notes only.
 Result<EafDocument> ReadEaf(std::string_view bytes, const std::string& file_for_errors);
 

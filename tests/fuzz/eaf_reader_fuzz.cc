@@ -1,7 +1,7 @@
 // tests/fuzz/eaf_reader_fuzz.cc: libFuzzer target for the ELAN EAF reader.
-// Any input may fail, but never crash or hang; errors carry the file and a
-// line, and what reads is consistent: every time resolved in order, every
-// referring annotation's reference on its parent tier.
+// Any input may fail, but never crash or hang; errors name the file, and
+// what reads is consistent: every time resolved in order, every referring
+// annotation's reference on its parent tier.
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>

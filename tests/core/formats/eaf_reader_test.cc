@@ -168,12 +168,11 @@ TEST(EafReader, UnalignedSlotsAreSpacedEvenlyAlongTheirTier) {
 // in (the schema does not require time order there); the list itself stays
 // in document order.
 TEST(EafReader, UnalignedSlotsFollowTimeOrderWhateverTheTiersOrder) {
-  const std::string text =
-      Doc(Slots({0, -1, -1, 300}) +
-          Tier("t", "free", "",
-               Aligned("a1", "ts1", "ts2") + Aligned("a3", "ts3", "ts4") +
-                   Aligned("a2", "ts2", "ts3")) +
-          kTypes);
+  const std::string text = Doc(Slots({0, -1, -1, 300}) +
+                               Tier("t", "free", "",
+                                    Aligned("a1", "ts1", "ts2") + Aligned("a3", "ts3", "ts4") +
+                                        Aligned("a2", "ts2", "ts3")) +
+                               kTypes);
   const EafDocument doc = Read(text);
   ASSERT_EQ(doc.tiers.size(), 1u);
   const std::vector<EafAnnotation>& a = doc.tiers[0].annotations;
@@ -185,6 +184,44 @@ TEST(EafReader, UnalignedSlotsFollowTimeOrderWhateverTheTiersOrder) {
   EXPECT_EQ(a[2].start_ms, 100);
   EXPECT_EQ(a[2].end_ms, 200);
   EXPECT_TRUE(doc.notes.empty());
+}
+
+// Nor does TIME_ORDER have to be in time order: the unaligned slots of two
+// subdivided parents, listed last, are still spaced within their parents.
+TEST(EafReader, UnalignedSlotsListedOutOfTimeOrder) {
+  const std::string text =
+      Doc(Slots({0, 100, 200, 300, -1, -1}) +
+          Tier("p", "free", "", Aligned("a1", "ts1", "ts2") + Aligned("a2", "ts3", "ts4")) +
+          Tier("c", "sub", "p",
+               Aligned("c1", "ts1", "ts5") + Aligned("c2", "ts5", "ts2") +
+                   Aligned("c3", "ts3", "ts6") + Aligned("c4", "ts6", "ts4")) +
+          kTypes);
+  const EafDocument doc = Read(text);
+  const EafTier* c = doc.FindTier("c");
+  ASSERT_NE(c, nullptr);
+  ASSERT_EQ(c->annotations.size(), 4u);
+  EXPECT_EQ(c->annotations[0].end_ms, 50);
+  EXPECT_EQ(c->annotations[1].start_ms, 50);
+  EXPECT_EQ(c->annotations[2].end_ms, 250);
+  EXPECT_EQ(c->annotations[3].start_ms, 250);
+  EXPECT_TRUE(doc.notes.empty()) << doc.notes.front();
+}
+
+// A zero-length annotation inside a run counts its one slot once.
+TEST(EafReader, AZeroLengthAnnotationInARun) {
+  const std::string text = Doc(Slots({0, -1, 100}) +
+                               Tier("t", "free", "",
+                                    Aligned("a1", "ts1", "ts2") + Aligned("a2", "ts2", "ts2") +
+                                        Aligned("a3", "ts2", "ts3")) +
+                               kTypes);
+  const EafDocument doc = Read(text);
+  ASSERT_EQ(doc.tiers.size(), 1u);
+  const std::vector<EafAnnotation>& a = doc.tiers[0].annotations;
+  ASSERT_EQ(a.size(), 3u);
+  EXPECT_EQ(a[0].end_ms, 50);
+  EXPECT_EQ(a[1].start_ms, 50);
+  EXPECT_EQ(a[1].end_ms, 50);
+  EXPECT_EQ(a[2].start_ms, 50);
 }
 
 TEST(EafReader, AnUnalignedSlotWithoutAnAlignedNeighbourIsNoted) {
@@ -411,8 +448,7 @@ std::vector<BadCase> BadCases() {
       {"PreviousUnderAnotherParent",
        Doc(slots +
            Tier("t", "free", "", Aligned("a1", "ts1", "ts2") + Aligned("a2", "ts2", "ts3")) +
-           Tier("s", "split", "t",
-                Ref("m1", "a1") + Ref("m2", "a2") + Ref("m3", "a2", "", "m1")) +
+           Tier("s", "split", "t", Ref("m1", "a1") + Ref("m2", "a2") + Ref("m3", "a2", "", "m1")) +
            kTypes),
        ErrorCode::kNotFound,
        "annotation \"m3\": PREVIOUS_ANNOTATION=\"m1\" names no annotation under \"a2\"",
@@ -445,8 +481,7 @@ std::vector<BadCase> BadCases() {
        Doc("<CONTROLLED_VOCABULARY CV_ID=\"cv\">\n<CV_ENTRY_ML CVE_ID=\"c1\"><CVE_VALUE "
            "LANG_REF=\"und\">x</CVE_VALUE></CV_ENTRY_ML>\n<CV_ENTRY_ML CVE_ID=\"c1\"><CVE_VALUE "
            "LANG_REF=\"und\">y</CVE_VALUE></CV_ENTRY_ML></CONTROLLED_VOCABULARY>\n"),
-       ErrorCode::kParse, "controlled vocabulary \"cv\": entry \"c1\" is declared twice",
-       ">y<"},
+       ErrorCode::kParse, "controlled vocabulary \"cv\": entry \"c1\" is declared twice", ">y<"},
       {"LinkToNothing",
        Doc(slots + free_tier + kTypes +
            "<REF_LINK_SET LINK_SET_ID=\"s\">\n<CROSS_REF_LINK REF_LINK_ID=\"r1\" REF1=\"a1\" "
@@ -638,16 +673,20 @@ TEST_F(SppasSampleTest, TheUnalignedSlotGetsTheMidpointOfItsNeighbours) {
   const std::string tier = ending.parent().parent().attribute("TIER_ID").value();
   const EafTier* t = doc_.FindTier(tier);
   ASSERT_NE(t, nullptr);
+  int found = 0;
   for (const EafAnnotation& a : t->annotations) {
     if (a.id == ending.attribute("ANNOTATION_ID").value()) {
       EXPECT_EQ(a.end_ms, (before + after) / 2);
       EXPECT_FALSE(a.end_aligned);
+      ++found;
     }
     if (a.id == starting.attribute("ANNOTATION_ID").value()) {
       EXPECT_EQ(a.start_ms, (before + after) / 2);
       EXPECT_FALSE(a.start_aligned);
+      ++found;
     }
   }
+  EXPECT_EQ(found, 2);
   EXPECT_TRUE(doc_.notes.empty());
 }
 
