@@ -431,14 +431,13 @@ Result<void> AnimationReader::ResolveTarget(pugi::xml_node channel, ColladaChann
                             "selector",
                         channel));
   }
-  const auto it = ids_.find(id);
-  if (it == ids_.end()) {
+  const pugi::xml_node named = ids_.Find(id);  // every part is looked up below it
+  if (!named) {
     return Fail(ErrorAt(ErrorCode::kParse,
                         "<channel target=" + Quoted(target) + ">: no element has the id " +
                             Quoted(id),
                         channel));
   }
-  const pugi::xml_node named = it->second;  // every part is looked up below it
   pugi::xml_node n = named;
   if (!Is(n, "node")) {
     Note("channel " + Quoted(target) + " (line " + std::to_string(c->line) +

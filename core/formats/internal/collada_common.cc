@@ -573,12 +573,50 @@ Result<Header> ReadHeader(pugi::xml_node root, const std::string& file,
   return out;
 }
 
+void IdIndex::Add(std::string_view id, pugi::xml_node node) {
+  if (id.empty()) return;
+  if (2 * (size_ + 1) > entries_.size()) Grow();
+  const size_t hash = std::hash<std::string_view>()(id);
+  const size_t mask = entries_.size() - 1;
+  for (size_t i = hash & mask;; i = (i + 1) & mask) {
+    Entry& e = entries_[i];
+    if (e.id == nullptr) {
+      e = Entry{id.data(), id.size(), hash, node};
+      ++size_;
+      return;
+    }
+    if (e.hash == hash && std::string_view(e.id, e.length) == id) return;
+  }
+}
+
+pugi::xml_node IdIndex::Find(std::string_view id) const {
+  if (entries_.empty() || id.empty()) return {};
+  const size_t hash = std::hash<std::string_view>()(id);
+  const size_t mask = entries_.size() - 1;
+  for (size_t i = hash & mask;; i = (i + 1) & mask) {
+    const Entry& e = entries_[i];
+    if (e.id == nullptr) return {};
+    if (e.hash == hash && std::string_view(e.id, e.length) == id) return e.node;
+  }
+}
+
+void IdIndex::Grow() {
+  std::vector<Entry> old = std::move(entries_);
+  entries_.assign(old.empty() ? 64 : 2 * old.size(), Entry{});
+  const size_t mask = entries_.size() - 1;
+  for (const Entry& e : old) {
+    if (e.id == nullptr) continue;
+    size_t i = e.hash & mask;
+    while (entries_[i].id != nullptr) i = (i + 1) & mask;
+    entries_[i] = e;
+  }
+}
+
 pugi::xml_node ByUrl(const IdIndex& ids,
                      std::string_view url) {
   url = ax::TrimXmlSpace(url);
   if (url.size() < 2 || url[0] != '#') return {};
-  const auto it = ids.find(url.substr(1));
-  return it == ids.end() ? pugi::xml_node() : it->second;
+  return ids.Find(url.substr(1));
 }
 
 namespace {
@@ -594,8 +632,7 @@ class IdIndexer : public pugi::xml_tree_walker {
     return true;
   }
   void Add(pugi::xml_node node) {
-    const char* id = node.attribute("id").value();
-    if (*id != '\0') ids_->emplace(id, node);  // the first one wins
+    ids_->Add(node.attribute("id").value(), node);  // the first one wins
   }
 
  private:

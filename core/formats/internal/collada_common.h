@@ -154,9 +154,29 @@ struct Header {
 Result<Header> ReadHeader(pugi::xml_node root, const std::string& file,
                           std::string_view utf8, std::vector<std::string>* notes);
 
-// Elements by id attribute. The keys view the document's attribute values:
-// valid while the document lives.
-using IdIndex = std::unordered_map<std::string_view, pugi::xml_node>;
+// Elements by id attribute: one open-addressing table (linear probing, at
+// most half full), so a document's hundreds of ids cost no allocation each.
+// The keys view the document's attribute values: valid while the document
+// lives.
+class IdIndex {
+ public:
+  // Adds `node` under `id` unless the id is empty or taken (the first wins).
+  void Add(std::string_view id, pugi::xml_node node);
+  // The element with `id`, or a null node.
+  pugi::xml_node Find(std::string_view id) const;
+  size_t size() const { return size_; }
+
+ private:
+  struct Entry {
+    const char* id = nullptr;  // nullptr: free
+    size_t length = 0;
+    size_t hash = 0;
+    pugi::xml_node node;
+  };
+  void Grow();
+  std::vector<Entry> entries_;  // a power of two long, or empty
+  size_t size_ = 0;
+};
 
 // Every element with an id attribute, first one wins (iterative: deep
 // documents do not overflow the stack).

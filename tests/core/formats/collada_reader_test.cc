@@ -158,14 +158,15 @@ TEST(ColladaReaderTest, IdIndexKeepsTheFirstOfEachIdInDocumentOrder) {
   ASSERT_TRUE(doc.load_buffer(text.data(), text.size()));
   const collada_internal::IdIndex ids = collada_internal::IndexIds(doc.document_element());
   EXPECT_EQ(ids.size(), 5u);
-  ASSERT_EQ(ids.count("root"), 1u);
-  EXPECT_STREQ(ids.at("root").name(), "r");
-  ASSERT_EQ(ids.count("x"), 1u);
-  EXPECT_STREQ(ids.at("x").attribute("n").value(), "1");
-  EXPECT_EQ(ids.count(""), 0u);
-  EXPECT_STREQ(ids.at("y").name(), "f");
-  EXPECT_STREQ(ids.at("z").name(), "g");
-  EXPECT_STREQ(ids.at("w").name(), "h");
+  ASSERT_TRUE(ids.Find("root"));
+  EXPECT_STREQ(ids.Find("root").name(), "r");
+  ASSERT_TRUE(ids.Find("x"));
+  EXPECT_STREQ(ids.Find("x").attribute("n").value(), "1");
+  EXPECT_FALSE(ids.Find(""));
+  EXPECT_FALSE(ids.Find("nope"));
+  EXPECT_STREQ(ids.Find("y").name(), "f");
+  EXPECT_STREQ(ids.Find("z").name(), "g");
+  EXPECT_STREQ(ids.Find("w").name(), "h");
 
   std::string deep = "<r>";
   for (int i = 0; i < 200000; ++i) deep += "<n>";
@@ -177,7 +178,26 @@ TEST(ColladaReaderTest, IdIndexKeepsTheFirstOfEachIdInDocumentOrder) {
   const collada_internal::IdIndex deep_ids =
       collada_internal::IndexIds(deep_doc.document_element());
   ASSERT_EQ(deep_ids.size(), 1u);
-  EXPECT_STREQ(deep_ids.at("bottom").name(), "leaf");
+  EXPECT_STREQ(deep_ids.Find("bottom").name(), "leaf");
+
+  // Past the table's first sizes, every id is still found, the first of
+  // each pair winning, and nothing else is.
+  std::string many = "<r>";
+  for (int i = 0; i < 10000; ++i) {
+    many += "<a id=\"i" + std::to_string(i) + "\" n=\"1\"/><b id=\"i" + std::to_string(i) + "\"/>";
+  }
+  many += "</r>";
+  pugi::xml_document many_doc;
+  ASSERT_TRUE(many_doc.load_buffer(many.data(), many.size()));
+  const collada_internal::IdIndex many_ids = collada_internal::IndexIds(many_doc.document_element());
+  EXPECT_EQ(many_ids.size(), 10000u);
+  for (int i = 0; i < 10000; ++i) {
+    const pugi::xml_node n = many_ids.Find("i" + std::to_string(i));
+    ASSERT_TRUE(n) << i;
+    ASSERT_STREQ(n.name(), "a") << i;
+  }
+  EXPECT_FALSE(many_ids.Find("i10000"));
+  EXPECT_FALSE(many_ids.Find("i"));
 }
 
 // ReadNumberList reads short decimals itself and the rest with from_chars;
