@@ -27,7 +27,7 @@ constexpr double kFrameEpsilon = 1e-9;
 // At most this many matrices (samples x joints) per SampleColladaAnimation.
 constexpr double kMaxSampledMatrices = 10'000'000.0;
 
-std::string Quoted(std::string_view s) { return "\"" + std::string(s) + "\""; }
+using ax::Quoted;
 
 // A <source> read through its accessor.
 struct SourceData {

@@ -47,6 +47,7 @@ const EafVocabulary* EafDocument::FindVocabulary(std::string_view id) const {
 
 namespace {
 
+using anvil_internal::Quoted;
 using anvil_internal::TrimXmlSpace;
 
 bool Is(pugi::xml_node node, std::string_view name) {
@@ -63,8 +64,6 @@ std::string TextOf(pugi::xml_node node) {
   }
   return text;
 }
-
-std::string Quoted(std::string_view s) { return "\"" + std::string(s) + "\""; }
 
 // xsd:unsignedInt, surrounding white space allowed.
 bool ParseUnsignedInt(std::string_view text, int64_t* value) {
@@ -106,11 +105,8 @@ struct AnnotationPlace {
 
 class EafReader {
  public:
-  EafReader(const std::string& file, std::string_view utf8) : file_(file), utf8_(utf8) {
-    for (size_t i = utf8.find('\n'); i != std::string_view::npos; i = utf8.find('\n', i + 1)) {
-      newlines_.push_back(i);
-    }
-  }
+  EafReader(const std::string& file, std::string_view utf8)
+      : file_(file), utf8_(utf8), lines_(utf8) {}
 
   Result<EafDocument> Read(pugi::xml_node root);
 
@@ -122,13 +118,7 @@ class EafReader {
     return Err(ErrorCode::kParse, std::move(message), node);
   }
   // 1-based line of a parsed element (0 when it has no offset).
-  int64_t LineOf(pugi::xml_node node) const {
-    const ptrdiff_t offset = node.offset_debug();
-    if (offset < 0) return 0;
-    const auto before =
-        std::lower_bound(newlines_.begin(), newlines_.end(), static_cast<size_t>(offset));
-    return 1 + static_cast<int64_t>(before - newlines_.begin());
-  }
+  int64_t LineOf(pugi::xml_node node) const { return lines_.LineOf(node); }
 
   Result<void> ReadHeader(pugi::xml_node header);
   Result<void> ReadTimeOrder(pugi::xml_node order);
@@ -145,7 +135,7 @@ class EafReader {
 
   const std::string& file_;
   std::string_view utf8_;
-  std::vector<size_t> newlines_;
+  anvil_internal::LineIndex lines_;
   EafDocument out_;
   std::unordered_map<std::string, size_t> vocabulary_index_;
   // Per vocabulary, its entries' ids.
@@ -697,14 +687,9 @@ Result<void> EafReader::ReadLinkSet(pugi::xml_node node) {
       link.ref2 = Attr(c, "REF2");
       link.directionality = Attr(c, "DIRECTIONALITY");
     } else {
-      std::string_view refs = c.attribute("REFS").value();  // pugixml's buffer
-      while (true) {
-        refs = TrimXmlSpace(refs);
-        if (refs.empty()) break;
-        size_t end = 0;
-        while (end < refs.size() && !anvil_internal::IsXmlSpace(refs[end])) ++end;
-        link.refs.emplace_back(refs.substr(0, end));
-        refs.remove_prefix(end);
+      // Views into pugixml's buffer, copied into link.refs.
+      for (std::string_view r : anvil_internal::Tokens(c.attribute("REFS").value())) {
+        link.refs.emplace_back(r);
       }
     }
     if (annotations_.count(link.id) != 0 || !link_ids_.emplace(link.id, c).second) {

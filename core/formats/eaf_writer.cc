@@ -18,6 +18,7 @@ namespace pb {
 namespace {
 
 using anvil_internal::FormatDouble;
+using anvil_internal::Quoted;
 
 constexpr const char* kLanguageId = "und";
 constexpr const char* kTimeSubdivision = "Time_Subdivision";
@@ -279,7 +280,6 @@ class EafBuilder {
   Result<EafExport> Build();
 
  private:
-  std::string Quoted(const std::string& s) const { return "\"" + s + "\""; }
   void Warn(const TrackModel& t, std::string message) {
     warnings_.Add("track " + Quoted(t.name),
                   (t.is_set ? "set " : "track ") + Quoted(t.name) + ": " +

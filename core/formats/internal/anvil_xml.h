@@ -1,5 +1,7 @@
-// core/formats/internal/anvil_xml.h: helpers shared by the ANVIL spec and
-// annotation readers/writers. Private to core/formats; not a public header.
+// core/formats/internal/anvil_xml.h: the XML helpers that the ANVIL spec and
+// annotation readers/writers share with the EAF and COLLADA code: decoding,
+// numbers, element paths, located errors, line look-ups and tokens.
+// Private to core/formats; not a public header.
 //
 // ANVIL writes UTF-8 or UTF-16 (with a BOM, CRLF line ends on Windows) and its
 // specs are often ISO-8859-1. We transcode every input to UTF-8 ourselves
@@ -14,10 +16,12 @@
 // Thread safety: pure functions.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <pugixml.hpp>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "core/result.h"
 
@@ -91,5 +95,29 @@ bool HasNonWhitespaceText(pugi::xml_node node);
 inline bool IsXmlSpace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
 // ASCII whitespace trimmed from both ends.
 std::string_view TrimXmlSpace(std::string_view text);
+
+// Whitespace-separated tokens (leading and trailing whitespace allowed), as
+// views into `text`.
+std::vector<std::string_view> Tokens(std::string_view text);
+
+// "\"text\"", for messages.
+inline std::string Quoted(std::string_view text) { return "\"" + std::string(text) + "\""; }
+
+// 1-based line of a byte offset, O(log lines) after one scan.
+class LineIndex {
+ public:
+  explicit LineIndex(std::string_view text);
+  int64_t LineAt(ptrdiff_t offset) const;
+  // The line where an element starts (its '<'); 0 when unknown.
+  int64_t LineOf(pugi::xml_node node) const;
+  // The same, for look-ups in document order: `*cursor` (0 at first) keeps
+  // how many newlines came before the last one, so a walk in document order
+  // steps forward instead of searching every line. Any order is correct.
+  int64_t LineOf(pugi::xml_node node, size_t* cursor) const;
+
+ private:
+  std::vector<size_t> newlines_;
+  size_t size_ = 0;
+};
 
 }  // namespace pb::anvil_internal

@@ -52,18 +52,6 @@ std::string Text(pugi::xml_node node) {
 
 using ax::IsXmlSpace;
 
-std::vector<std::string_view> Tokens(std::string_view text) {
-  std::vector<std::string_view> out;
-  size_t i = 0;
-  while (i < text.size()) {
-    while (i < text.size() && IsXmlSpace(text[i])) ++i;
-    const size_t start = i;
-    while (i < text.size() && !IsXmlSpace(text[i])) ++i;
-    if (i > start) out.push_back(text.substr(start, i - start));
-  }
-  return out;
-}
-
 std::string_view TextView(pugi::xml_node node, std::string* storage) {
   pugi::xml_node only;
   int texts = 0;
@@ -647,46 +635,6 @@ IdIndex IndexIds(pugi::xml_node root) {
   if (root.type() == pugi::node_element) indexer.Add(root);
   root.traverse(indexer);
   return ids;
-}
-
-LineIndex::LineIndex(std::string_view text) : size_(text.size()) {
-  for (size_t i = text.find('\n'); i != std::string_view::npos; i = text.find('\n', i + 1)) {
-    newlines_.push_back(i);
-  }
-}
-
-int64_t LineIndex::LineAt(ptrdiff_t offset) const {
-  const size_t end = std::min(static_cast<size_t>(std::max<ptrdiff_t>(offset, 0)), size_);
-  const auto before = std::lower_bound(newlines_.begin(), newlines_.end(), end);
-  return 1 + static_cast<int64_t>(before - newlines_.begin());
-}
-
-int64_t LineIndex::LineOf(pugi::xml_node node) const {
-  size_t cursor = 0;
-  return LineOf(node, &cursor);
-}
-
-int64_t LineIndex::LineOf(pugi::xml_node node, size_t* cursor) const {
-  ptrdiff_t offset = node.offset_debug();
-  if (offset > 0) --offset;
-  if (offset < 0) return 0;
-  const size_t end = std::min(static_cast<size_t>(offset), size_);
-  size_t i = std::min(*cursor, newlines_.size());
-  if (i > 0 && newlines_[i - 1] >= end) {
-    i = static_cast<size_t>(std::lower_bound(newlines_.begin(), newlines_.end(), end) -
-                            newlines_.begin());
-  } else {
-    // A few lines on, step; further, search what is left.
-    const size_t near = std::min(i + 8, newlines_.size());
-    while (i < near && newlines_[i] < end) ++i;
-    if (i == near && i < newlines_.size() && newlines_[i] < end) {
-      i = static_cast<size_t>(
-          std::lower_bound(newlines_.begin() + static_cast<ptrdiff_t>(i), newlines_.end(), end) -
-          newlines_.begin());
-    }
-  }
-  *cursor = i;
-  return 1 + static_cast<int64_t>(i);
 }
 
 const LineIndex& ParsedDocument::lines() const {

@@ -28,6 +28,7 @@
 #include <tl/expected.hpp>
 
 #include "core/formats/collada_reader.h"
+#include "core/formats/internal/anvil_xml.h"
 #include "core/math/quat.h"
 #include "core/math/transform.h"
 #include "core/result.h"
@@ -53,8 +54,8 @@ std::string Text(pugi::xml_node node);
 // usual case, and the large <float_array>s); else the concatenation is
 // built in *storage and viewed. Valid while the document and *storage live.
 std::string_view TextView(pugi::xml_node node, std::string* storage);
-// Whitespace-separated tokens (leading and trailing whitespace allowed).
-std::vector<std::string_view> Tokens(std::string_view text);
+// Whitespace-separated tokens: anvil_internal::Tokens.
+using anvil_internal::Tokens;
 std::string Attr(pugi::xml_node node, const char* name);
 // The same as a view into the document (no copy).
 inline std::string_view AttrView(pugi::xml_node node, const char* name) {
@@ -195,22 +196,8 @@ Result<pugi::xml_node> InstancedVisualScene(
     pugi::xml_node root, const IdIndex& ids,
     const std::string& file, std::string_view utf8, bool* instanced);
 
-// 1-based line of a byte offset, O(log lines) after one scan.
-class LineIndex {
- public:
-  explicit LineIndex(std::string_view text);
-  int64_t LineAt(ptrdiff_t offset) const;
-  // The line where an element starts (its '<'); 0 when unknown.
-  int64_t LineOf(pugi::xml_node node) const;
-  // The same, for look-ups in document order: `*cursor` (0 at first) keeps
-  // how many newlines came before the last one, so a walk in document order
-  // steps forward instead of searching every line. Any order is correct.
-  int64_t LineOf(pugi::xml_node node, size_t* cursor) const;
-
- private:
-  std::vector<size_t> newlines_;
-  size_t size_ = 0;
-};
+// LineIndex (1-based lines of offsets and nodes) is anvil_internal::LineIndex.
+using anvil_internal::LineIndex;
 
 // The node trees of a document, read once for every reader: each <node>
 // child of a <visual_scene> in <library_visual_scenes> and of
