@@ -19,12 +19,12 @@ namespace {
 
 using anvil_internal::FormatDouble;
 using anvil_internal::Quoted;
+using anvil_internal::Warnings;
 
 constexpr const char* kLanguageId = "und";
 constexpr const char* kTimeSubdivision = "Time_Subdivision";
 constexpr const char* kSymbolicAssociation = "Symbolic_Association";
 // Warnings of one kind about one track beyond this many are only counted.
-constexpr size_t kMaxWarningsPerTrack = 10;
 
 bool StartsWith(std::string_view s, std::string_view prefix) {
   return s.substr(0, prefix.size()) == prefix;
@@ -236,27 +236,6 @@ class NameAllocator {
 
  private:
   std::set<std::string> used_;
-};
-
-class Warnings {
- public:
-  void Add(const std::string& key, std::string message) {
-    size_t& n = counts_[key];
-    if (++n <= kMaxWarningsPerTrack) lines_.push_back(std::move(message));
-  }
-  std::vector<std::string> Finish() {
-    for (const auto& [key, n] : counts_) {
-      if (n > kMaxWarningsPerTrack) {
-        lines_.push_back(key + ": " + std::to_string(n - kMaxWarningsPerTrack) +
-                         " more warnings like the ones above");
-      }
-    }
-    return std::move(lines_);
-  }
-
- private:
-  std::vector<std::string> lines_;
-  std::map<std::string, size_t> counts_;
 };
 
 bool IsBuiltinValueType(std::string_view t) {

@@ -18,6 +18,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <map>
 #include <pugixml.hpp>
 #include <string>
 #include <string_view>
@@ -102,6 +103,30 @@ std::vector<std::string_view> Tokens(std::string_view text);
 
 // "\"text\"", for messages.
 inline std::string Quoted(std::string_view text) { return "\"" + std::string(text) + "\""; }
+
+// Warnings for people, at most 10 per key (a track, a tier) and then one
+// line with how many more there were.
+class Warnings {
+ public:
+  void Add(const std::string& key, std::string message) {
+    size_t& n = counts_[key];
+    if (++n <= kMaxPerKey) lines_.push_back(std::move(message));
+  }
+  std::vector<std::string> Finish() {
+    for (const auto& [key, n] : counts_) {
+      if (n > kMaxPerKey) {
+        lines_.push_back(key + ": " + std::to_string(n - kMaxPerKey) +
+                         " more warnings like the ones above");
+      }
+    }
+    return std::move(lines_);
+  }
+
+ private:
+  static constexpr size_t kMaxPerKey = 10;
+  std::vector<std::string> lines_;
+  std::map<std::string, size_t> counts_;
+};
 
 // 1-based line of a byte offset, O(log lines) after one scan.
 class LineIndex {
