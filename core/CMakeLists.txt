@@ -22,10 +22,10 @@ add_library(pb_core
   formats/collada_animation.cc
   formats/collada_geometry.cc
   formats/anvil_spec.cc formats/anvil_annotation.cc formats/internal/anvil_xml.cc
-  formats/eaf_writer.cc formats/eaf_reader.cc formats/bvh_writer.cc
+  formats/eaf_writer.cc formats/eaf_reader.cc formats/eaf_import.cc formats/bvh_writer.cc
   view/camera.cc
 )
 target_include_directories(pb_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pb_core PUBLIC Eigen3::Eigen tl::expected PRIVATE pugixml::pugixml
-                      FastFloat::fast_float)
+                      FastFloat::fast_float nlohmann_json::nlohmann_json)
 pb_target_defaults(pb_core)

@@ -12,6 +12,7 @@ pb_add_test(anvil_annotation_test SOURCES formats/anvil_annotation_test.cc LIBS 
 pb_add_test(collada_writer_test SOURCES formats/collada_writer_test.cc LIBS pb_core pugixml::pugixml)
 pb_add_test(eaf_writer_test SOURCES formats/eaf_writer_test.cc LIBS pb_core pugixml::pugixml nlohmann_json::nlohmann_json)
 pb_add_test(eaf_reader_test SOURCES formats/eaf_reader_test.cc LIBS pb_core pugixml::pugixml)
+pb_add_test(eaf_import_test SOURCES formats/eaf_import_test.cc LIBS pb_core)
 # One source, two executables: the unit tests, and the Blender import check.
 pb_add_test(bvh_writer_test SOURCES formats/bvh_writer_test.cc LIBS pb_core)
 pb_add_test(bvh_blender_test SOURCES formats/bvh_writer_test.cc LIBS pb_core nlohmann_json::nlohmann_json LABELS blender)
