@@ -6,6 +6,7 @@ add_library(pb_cli
   cli.cc
   cmd_stream.cc
   cmd_annotation.cc
+  cmd_import.cc
   cmd_complexity.cc
   cmd_ik.cc
   cmd_touch.cc

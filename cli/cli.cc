@@ -37,6 +37,7 @@ commands:
   sample     interpolate an annotation's key poses; --jsonl prints poses
   complexity score how much an annotation's key poses move (K = T + R)
   export     export key poses as COLLADA or BVH, or an annotation as ELAN EAF
+  import     read an ELAN EAF document into an ANVIL annotation
   skeleton   show a skeleton's joints and chains
   ik         place a chain's end effector on a target (inverse kinematics)
   devices    list puppets, touchscreens, simulators and (--tuio) TUIO sources
@@ -373,6 +374,7 @@ int Run(const std::vector<std::string>& argv, std::ostream& out, std::ostream& e
   if (cmd == "capture") return CmdCapture(rest, out, err);
   if (cmd == "sample") return CmdSample(rest, out, err);
   if (cmd == "export") return CmdExport(rest, out, err);
+  if (cmd == "import") return CmdImport(rest, out, err);
   if (cmd == "complexity") return CmdComplexity(rest, out, err);
   if (cmd == "ik") return CmdIk(rest, out, err);
   if (cmd == "calibrate") return CmdCalibrate(rest, out, err);

@@ -23,6 +23,7 @@ int CmdCalibrate(const std::vector<std::string>& argv, std::ostream& out, std::o
 int CmdCapture(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
 int CmdSample(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
 int CmdExport(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
+int CmdImport(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
 int CmdComplexity(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
 int CmdIk(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
 

@@ -114,11 +114,6 @@ Result<double> Fps(const Args& args) {
   return v;
 }
 
-int Usage(std::ostream& err, const char* cmd, const std::string& m) {
-  err << "posebridge " << cmd << ": " << m << " (see: posebridge " << cmd << " --help)\n";
-  return kExitUsage;
-}
-
 // The coding scheme for --eaf: --spec, else the annotation's own
 // <specification src> next to the annotation file; nullopt (with a note in
 // `notes`) when there is none to read. Fails only on an unreadable --spec.
@@ -171,21 +166,8 @@ int ExportEaf(const Args& args, const AnvilAnnotation& doc, std::ostream& out,
   // The skeleton for key poses: --skeleton, else the one the spec's first
   // pose attribute names (a relative COLLADA path is relative to the spec),
   // else the default humanoid.
-  std::string skeleton_name = args.GetOr("--skeleton", "");
-  if (skeleton_name.empty() && spec->has_value()) {
-    for (const AnvilTrackSpec& t : (*spec)->tracks()) {
-      for (const AnvilAttributeSpec& a : t.attributes) {
-        if (skeleton_name.empty() && a.valuetype == kTimestampedPoseValueType) {
-          skeleton_name = a.skeleton;
-        }
-      }
-    }
-    if (!skeleton_name.empty() && skeleton_name != "default" &&
-        std::filesystem::path(skeleton_name).is_relative()) {
-      skeleton_name = (spec_path.parent_path() / skeleton_name).string();
-    }
-  }
-  if (skeleton_name.empty()) skeleton_name = "default";
+  const std::string skeleton_name = PoseSkeletonName(
+      args.GetOr("--skeleton", ""), spec->has_value() ? &**spec : nullptr, spec_path.string());
   std::optional<Skeleton> skeleton;
   if (auto s = LoadSkeleton(skeleton_name); s) {
     skeleton.emplace(std::move(*s));

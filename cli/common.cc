@@ -134,6 +134,27 @@ Result<ColladaSkeleton> LoadZae(const std::string& path) {
 
 }  // namespace
 
+int Usage(std::ostream& err, const char* cmd, const std::string& message) {
+  err << "posebridge " << cmd << ": " << message << " (see: posebridge " << cmd << " --help)\n";
+  return kExitUsage;
+}
+
+std::string PoseSkeletonName(const std::string& explicit_name, const AnvilSpec* spec,
+                             const std::string& spec_path) {
+  if (!explicit_name.empty()) return explicit_name;
+  if (spec == nullptr) return std::string(kDefaultSkeletonName);
+  for (const AnvilTrackSpec& t : spec->tracks()) {
+    for (const AnvilAttributeSpec& a : t.attributes) {
+      if (a.valuetype != kTimestampedPoseValueType || a.skeleton.empty()) continue;
+      if (a.skeleton == kDefaultSkeletonName || !std::filesystem::path(a.skeleton).is_relative()) {
+        return a.skeleton;
+      }
+      return (std::filesystem::path(spec_path).parent_path() / a.skeleton).string();
+    }
+  }
+  return std::string(kDefaultSkeletonName);
+}
+
 Result<Skeleton> LoadSkeleton(const std::string& name, std::vector<std::string>* notes) {
   if (name == kDefaultSkeletonName) return DefaultHumanoid();
   Result<ColladaSkeleton> collada = EndsWithNoCase(name, ".zae")

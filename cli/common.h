@@ -11,6 +11,7 @@
 
 #include "cli/args.h"
 #include "core/animation/pose.h"
+#include "core/formats/anvil_spec.h"
 #include "core/math/transform.h"
 #include "core/result.h"
 #include "core/skeleton/skeleton.h"
@@ -31,6 +32,13 @@ inline constexpr int kExitUsage = 2;
 // cut limits, ...) are appended to `notes` when it is given.
 Result<Skeleton> LoadSkeleton(const std::string& name, std::vector<std::string>* notes = nullptr);
 
+// The skeleton that key poses are read with: `explicit_name` (--skeleton)
+// when given, else the one the spec's first TimestampedPose attribute names
+// (a relative COLLADA path is relative to `spec_path`'s directory), else
+// "default".
+std::string PoseSkeletonName(const std::string& explicit_name, const AnvilSpec* spec,
+                             const std::string& spec_path);
+
 // One pose as a JSON Lines object, the contract of `replay` and `sample`:
 // {"t":s,"frame":n,"joints":{name:[w,x,y,z]},"positions":{name:[x,y,z]}}
 // joints: local rotations; positions: model-space joint positions, metres.
@@ -40,6 +48,10 @@ Json PoseLine(const Skeleton& skeleton, const Pose& pose, double t_s, int64_t fr
 
 // Writes `json` on one line.
 void WriteJsonLine(std::ostream& out, const Json& json);
+
+// "posebridge CMD: MESSAGE (see: posebridge CMD --help)" on `err`; returns
+// kExitUsage.
+int Usage(std::ostream& err, const char* cmd, const std::string& message);
 
 // Creates the parent directories of an output file, as `mkdir -p` would.
 Result<void> EnsureParentDir(const std::string& path);

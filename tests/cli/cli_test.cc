@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/formats/anvil_annotation.h"
+#include "core/formats/anvil_spec.h"
 #include "core/io/file.h"
 #include "core/kinematics/forward_kinematics.h"
 #include "core/skeleton/default_humanoid.h"
@@ -317,6 +318,72 @@ TEST(CliExport, WritesColladaBvhAndEaf) {
   r = RunCli({"export", anvil, "--eaf", dir + "/all.eaf", "--spec", dir + "/missing.xml"});
   EXPECT_EQ(r.code, 1);
   EXPECT_FALSE(std::filesystem::exists(dir + "/all.eaf"));
+}
+
+TEST(CliImport, AnExportedEafComesBackAsAnAnnotationThatSamples) {
+  const std::string dir = testing::TempDir("cli-import");
+  const std::string anvil = testing::SourcePath("examples/gestures.anvil");
+  const std::string spec = testing::SourcePath("examples/gesture-spec.xml");
+  RunResult r = RunCli({"export", anvil, "--eaf", dir + "/g.eaf"});
+  ASSERT_EQ(r.code, 0) << r.err;
+
+  // With the spec: the annotation names it by a relative path, and samples
+  // exactly as the original does.
+  r = RunCli({"import", dir + "/g.eaf", "--anvil", dir + "/with/back.anvil", "--spec", spec});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("1 tracks and sets, 2 elements, 0 links, 5 key poses"), std::string::npos)
+      << r.out;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  Result<AnvilAnnotation> back = AnvilAnnotation::Load(dir + "/with/back.anvil");
+  ASSERT_TRUE(back) << back.error().ToString();
+  EXPECT_EQ(std::filesystem::weakly_canonical(std::filesystem::path(dir) / "with" /
+                                              back->specification_src()),
+            std::filesystem::weakly_canonical(spec));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/with/back-spec.xml"));
+  const std::vector<std::string> sample = {"sample", "", "--track", "gesture", "--element", "1",
+                                           "--jsonl"};
+  std::vector<std::string> a = sample, b = sample;
+  a[1] = anvil;
+  b[1] = dir + "/with/back.anvil";
+  const RunResult want = RunCli(a), got = RunCli(b);
+  ASSERT_EQ(want.code, 0) << want.err;
+  ASSERT_EQ(got.code, 0) << got.err;
+  EXPECT_EQ(got.out, want.out);
+
+  // Without: the inferred spec goes next to the annotation, which names it.
+  r = RunCli({"import", dir + "/g.eaf", "--anvil", dir + "/inferred.anvil"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("wrote " + dir + "/inferred-spec.xml"), std::string::npos) << r.out;
+  back = AnvilAnnotation::Load(dir + "/inferred.anvil");
+  ASSERT_TRUE(back) << back.error().ToString();
+  EXPECT_EQ(back->specification_src(), "inferred-spec.xml");
+  Result<AnvilSpec> inferred = AnvilSpec::Load(dir + "/inferred-spec.xml");
+  ASSERT_TRUE(inferred) << inferred.error().ToString();
+  ASSERT_NE(inferred->FindTrack("gesture"), nullptr);
+  // --write-spec puts it elsewhere; the exported EAF round-trips again.
+  r = RunCli({"import", dir + "/g.eaf", "--anvil", dir + "/w.anvil", "--write-spec",
+              dir + "/specs/s.xml"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  back = AnvilAnnotation::Load(dir + "/w.anvil");
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->specification_src(), "specs/s.xml");
+
+  // Usage and input errors; nothing is written.
+  EXPECT_EQ(RunCli({"import", dir + "/g.eaf"}).code, 2);
+  EXPECT_EQ(RunCli({"import", "--anvil", dir + "/x.anvil"}).code, 2);
+  EXPECT_EQ(RunCli({"import", dir + "/g.eaf", "--anvil", dir + "/x.anvil", "--spec", spec,
+                    "--write-spec", dir + "/x.xml"})
+                .code,
+            2);
+  r = RunCli({"import", dir + "/missing.eaf", "--anvil", dir + "/x.anvil"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("missing.eaf"), std::string::npos) << r.err;
+  ASSERT_TRUE(WriteFileAtomic(dir + "/bad.eaf", "<ANNOTATION_DOCUMENT>\n  <TIER"));
+  r = RunCli({"import", dir + "/bad.eaf", "--anvil", dir + "/x.anvil"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("bad.eaf:2:"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/x.anvil"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/x-spec.xml"));
 }
 
 TEST(CliExport, ColladaFormMayaWritesRotateChannelsAndBadFormsAreUsageErrors) {
