@@ -316,6 +316,16 @@ std::string AnvilAnnotation::TrackRef(std::string_view track) const {
   return Is(t, "track") ? t.attribute("ref").value() : "";
 }
 
+std::string AnvilAnnotation::HeadInfo(std::string_view key) const {
+  const pugi::xml_node head = impl_->doc.document_element().child("head");
+  for (pugi::xml_node info : head.children("info")) {
+    if (key == info.attribute("key").value()) {
+      return std::string(anvil_internal::TrimXmlSpace(info.text().get()));
+    }
+  }
+  return "";
+}
+
 std::string AnvilAnnotation::master_video_src() const {
   const pugi::xml_node head = impl_->doc.document_element().child("head");
   for (pugi::xml_node v : head.children("video")) {

@@ -133,6 +133,9 @@ class AnvilAnnotation {
   // subdivision, span or singleton track, as ANVIL writes it); "" when absent
   // or when there is no such track.
   std::string TrackRef(std::string_view track) const;
+  // The text of <head><info key=KEY> (trimmed), e.g. HeadInfo("coder");
+  // "" when the head has no such info.
+  std::string HeadInfo(std::string_view key) const;
   // The src of <head><video master="true">, else of the first <video>; ""
   // when the head names no video.
   std::string master_video_src() const;

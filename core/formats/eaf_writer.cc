@@ -1102,7 +1102,8 @@ std::string EafBuilder::Emit() {
   decl.append_attribute("version") = "1.0";
   decl.append_attribute("encoding") = "UTF-8";
   pugi::xml_node root = xml.append_child("ANNOTATION_DOCUMENT");
-  root.append_attribute("AUTHOR") = options_.author.c_str();
+  const std::string author = options_.author.empty() ? doc_.HeadInfo("coder") : options_.author;
+  root.append_attribute("AUTHOR") = author.c_str();
   root.append_attribute("DATE") = FormatUtc(options_.date).c_str();
   root.append_attribute("FORMAT") = "3.0";
   root.append_attribute("VERSION") = "3.0";

@@ -59,7 +59,8 @@ struct EafExportOptions {
   // ANNOTATION_DOCUMENT DATE, written as UTC "YYYY-MM-DDThh:mm:ssZ". The
   // caller passes the time (the writer reads no clock); default the epoch.
   std::chrono::sys_seconds date{};
-  // ANNOTATION_DOCUMENT AUTHOR (default empty, as ELAN writes it).
+  // ANNOTATION_DOCUMENT AUTHOR. Empty: the annotation's coder (<head><info
+  // key="coder">), else empty, as ELAN writes it.
   std::string author;
   // The absolute directory of the ANVIL file, so that a relative video src
   // becomes an absolute file: MEDIA_URL (with the src as RELATIVE_MEDIA_URL).

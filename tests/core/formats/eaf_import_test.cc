@@ -170,6 +170,7 @@ TEST(EafImport, GesturesExampleComesBackWithItsSpec) {
   EXPECT_EQ(static_cast<int64_t>(compared), rt.imported->key_poses);
   EXPECT_EQ(compared, 5u);
   EXPECT_EQ(back.master_video_src(), doc->master_video_src());
+  EXPECT_EQ(back.HeadInfo("coder"), "eaf_import_test");  // the EAF's AUTHOR
   EXPECT_EQ(back.specification_src(), "spec.xml");  // what the options said
 }
 

@@ -811,6 +811,26 @@ TEST_F(TwoPeopleTest, WithoutTheSpecStillValid) {
   if (SchemaCheckUnavailable().empty()) ExpectValid("twoPeople-nospec", out->text);
 }
 
+TEST(EafWriterExample, TheCoderIsTheAuthorUnlessTheCallerNamesOne) {
+  Result<AnvilAnnotation> doc = AnvilAnnotation::Load(testing::SourcePath("examples/gestures.anvil"));
+  ASSERT_TRUE(doc) << doc.error().ToString();
+  ASSERT_EQ(doc->HeadInfo("coder"), "posebridge");
+  EXPECT_EQ(doc->HeadInfo("encoding"), "UTF8");
+  EXPECT_EQ(doc->HeadInfo("nothing"), "");
+  EafExportOptions o;
+  Result<EafExport> out = WriteEaf(*doc, nullptr, o);
+  ASSERT_TRUE(out) << out.error().ToString();
+  Result<EafDocument> eaf = ReadEaf(out->text, "out.eaf");
+  ASSERT_TRUE(eaf) << eaf.error().ToString();
+  EXPECT_EQ(eaf->author, "posebridge");
+  o.author = "someone else";
+  out = WriteEaf(*doc, nullptr, o);
+  ASSERT_TRUE(out) << out.error().ToString();
+  eaf = ReadEaf(out->text, "out.eaf");
+  ASSERT_TRUE(eaf) << eaf.error().ToString();
+  EXPECT_EQ(eaf->author, "someone else");
+}
+
 TEST(EafWriterExample, GestureKeyPosesBitForBit) {
   Result<AnvilAnnotation> doc = AnvilAnnotation::Load(testing::SourcePath("examples/gestures.anvil"));
   ASSERT_TRUE(doc) << doc.error().ToString();
