@@ -186,6 +186,10 @@ int ExportEaf(const Args& args, const AnvilAnnotation& doc, std::ostream& out,
       std::filesystem::absolute(std::filesystem::path(anvil_path), ec);
   if (!ec) options.annotation_dir = absolute.parent_path().string();
   const std::string path = *args.Get("--eaf");
+  if (!ec) {
+    const std::filesystem::path eaf_absolute = std::filesystem::absolute(path, ec);
+    if (!ec) options.eaf_dir = eaf_absolute.parent_path().string();
+  }
   if (auto d = EnsureParentDir(path); !d) {
     err << "posebridge export: " << d.error().ToString() << '\n';
     return kExitFailure;

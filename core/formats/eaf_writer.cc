@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <optional>
 #include <pugixml.hpp>
@@ -1067,7 +1068,10 @@ void EafBuilder::BuildLinks() {
   }
 }
 
-std::string MediaUrl(const std::string& src, const std::string& dir,
+// `eaf_dir`, when known with `dir`, is where the EAF goes: ELAN resolves
+// RELATIVE_MEDIA_URL against the EAF file, so the relative URL leads from
+// there to the video.
+std::string MediaUrl(const std::string& src, const std::string& dir, const std::string& eaf_dir,
                      std::string* relative) {
   relative->clear();
   if (src.find("://") != std::string::npos || StartsWith(src, "file:")) {
@@ -1081,6 +1085,15 @@ std::string MediaUrl(const std::string& src, const std::string& dir,
   if (windows_absolute) return "file:///" + UriEncodePath(path);
   if (!path.empty() && path[0] == '/') return "file://" + UriEncodePath(path);
   *relative = "./" + UriEncodePath(path);
+  if (!dir.empty() && !eaf_dir.empty()) {
+    const std::filesystem::path from_eaf =
+        (std::filesystem::path(dir) / path).lexically_normal().lexically_relative(
+            std::filesystem::path(eaf_dir).lexically_normal());
+    if (!from_eaf.empty()) {
+      const std::string r = from_eaf.generic_string();
+      *relative = (StartsWith(r, "../") ? "" : "./") + UriEncodePath(r);
+    }
+  }
   if (dir.empty()) return UriEncodePath(path);
   std::string base = dir;
   std::replace(base.begin(), base.end(), '\\', '/');
@@ -1118,7 +1131,8 @@ std::string EafBuilder::Emit() {
   const std::string video = doc_.master_video_src();
   if (!video.empty()) {
     std::string relative;
-    const std::string url = MediaUrl(video, options_.annotation_dir, &relative);
+    const std::string url =
+        MediaUrl(video, options_.annotation_dir, options_.eaf_dir, &relative);
     pugi::xml_node media = header.append_child("MEDIA_DESCRIPTOR");
     media.append_attribute("MEDIA_URL") = url.c_str();
     media.append_attribute("MIME_TYPE") = MimeType(video).c_str();

@@ -66,6 +66,10 @@ struct EafExportOptions {
   // becomes an absolute file: MEDIA_URL (with the src as RELATIVE_MEDIA_URL).
   // Empty: MEDIA_URL is the relative URL itself.
   std::string annotation_dir;
+  // The absolute directory the EAF goes to. With annotation_dir, the
+  // RELATIVE_MEDIA_URL leads from there to the video, as ELAN resolves it.
+  // Empty: relative to the annotation (as if the EAF sat next to it).
+  std::string eaf_dir;
 };
 
 struct EafExport {

@@ -811,6 +811,29 @@ TEST_F(TwoPeopleTest, WithoutTheSpecStillValid) {
   if (SchemaCheckUnavailable().empty()) ExpectValid("twoPeople-nospec", out->text);
 }
 
+TEST(EafWriterExample, TheRelativeMediaUrlLeadsFromWhereTheEafGoes) {
+  Result<AnvilAnnotation> doc = AnvilAnnotation::Parse(testing::kSynthAnnotation, "synth.anvil");
+  ASSERT_TRUE(doc) << doc.error().ToString();
+  auto relative_url = [&](const std::string& eaf_dir) {
+    EafExportOptions o;
+    o.annotation_dir = "/data/anvil";
+    o.eaf_dir = eaf_dir;
+    Result<EafExport> out = WriteEaf(*doc, nullptr, o);
+    EXPECT_TRUE(out) << out.error().ToString();
+    Result<EafDocument> eaf = ReadEaf(out ? out->text : "", "out.eaf");
+    EXPECT_TRUE(eaf);
+    if (!eaf || eaf->media.empty()) return std::pair<std::string, std::string>();
+    return std::pair(eaf->media[0].url, eaf->media[0].relative_url);
+  };
+  // ELAN resolves RELATIVE_MEDIA_URL against the EAF's own directory.
+  EXPECT_EQ(relative_url("").first, "file:///data/anvil/clip%20one.mp4");
+  EXPECT_EQ(relative_url("").second, "./clip%20one.mp4");
+  EXPECT_EQ(relative_url("/data/anvil").second, "./clip%20one.mp4");
+  EXPECT_EQ(relative_url("/data/elan").second, "../anvil/clip%20one.mp4");
+  EXPECT_EQ(relative_url("/data/anvil/eaf").second, "../clip%20one.mp4");
+  EXPECT_EQ(relative_url("/data/elan").first, "file:///data/anvil/clip%20one.mp4");
+}
+
 TEST(EafWriterExample, TheCoderIsTheAuthorUnlessTheCallerNamesOne) {
   Result<AnvilAnnotation> doc = AnvilAnnotation::Load(testing::SourcePath("examples/gestures.anvil"));
   ASSERT_TRUE(doc) << doc.error().ToString();
