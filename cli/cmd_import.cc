@@ -44,6 +44,30 @@ std::string RelativeTo(const std::filesystem::path& target, const std::filesyste
   return r.empty() ? target.string() : r.generic_string();
 }
 
+// The <video src> for OUT.anvil: the EAF's first media file, as ELAN finds
+// it (MEDIA_URL, else RELATIVE_MEDIA_URL against the EAF's directory; the
+// first that exists, else the relative one), relative to OUT.anvil's
+// directory. A URL that is not a file: URL is kept as it is.
+std::string VideoFor(const EafDocument& eaf, const std::filesystem::path& eaf_dir,
+                     const std::filesystem::path& anvil_dir) {
+  if (eaf.media.empty()) return "";
+  const EafMedia& m = eaf.media.front();
+  const std::filesystem::path absolute = FileUrlPath(m.url);
+  std::filesystem::path relative;
+  if (!m.relative_url.empty()) {
+    std::string r = PercentDecode(m.relative_url);
+    if (r.rfind("./", 0) == 0) r.erase(0, 2);
+    relative = std::filesystem::path(r).is_relative() ? eaf_dir / r : std::filesystem::path(r);
+  }
+  std::error_code ec;
+  for (const std::filesystem::path& p : {absolute, relative}) {
+    if (!p.empty() && std::filesystem::exists(p, ec)) return RelativeTo(p, anvil_dir);
+  }
+  if (!relative.empty()) return RelativeTo(relative, anvil_dir);
+  if (!absolute.empty()) return absolute.string();
+  return m.url;
+}
+
 }  // namespace
 
 int CmdImport(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
@@ -106,6 +130,7 @@ int CmdImport(const std::vector<std::string>& argv, std::ostream& out, std::ostr
   options.spec = given ? &*given : nullptr;
   options.spec_src = RelativeTo(spec_path, anvil_dir);
   options.skeleton = skeleton ? &*skeleton : nullptr;
+  options.video_src = VideoFor(*eaf, std::filesystem::path(eaf_path).parent_path(), anvil_dir);
   options.skeleton_name =
       skeleton_name == "default"
           ? skeleton_name

@@ -555,6 +555,14 @@ Result<void> AnvilAnnotation::WriteKeyPoses(const Skeleton& skeleton,
     attr = el.append_child("attribute");
     attr.append_attribute("name") = std::string(attribute).c_str();
   }
+  anvil_internal::AppendKeyPoses(attr, skeleton, keys);
+  return {};
+}
+
+namespace anvil_internal {
+
+void AppendKeyPoses(pugi::xml_node attr, const Skeleton& skeleton, const KeyPoseTrack& keys) {
+  const auto num_joints = static_cast<size_t>(skeleton.num_joints());
   const Vec3& rest_root = skeleton.rest_locals()[0].translation_m;
   for (const KeyPose& k : keys.keys()) {
     pugi::xml_node p = attr.append_child("pose");
@@ -577,8 +585,9 @@ Result<void> AnvilAnnotation::WriteKeyPoses(const Skeleton& skeleton,
       SetDouble(joint, "z", q.z());
     }
   }
-  return {};
 }
+
+}  // namespace anvil_internal
 
 std::string AnvilAnnotation::Serialize() const {
   std::string utf8 = anvil_internal::SaveUtf8(impl_->doc);

@@ -1,6 +1,7 @@
 #include "core/formats/eaf_import.h"
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <limits>
@@ -75,6 +76,7 @@ struct Attribute {
   std::string name;
   std::string text;
   std::vector<AnvilValueLink> links;
+  const KeyPoseTrack* poses = nullptr;  // while writing: a pose attribute's keys
 };
 
 struct Element {
@@ -91,7 +93,7 @@ struct Element {
     for (Attribute& a : attributes) {
       if (a.name == name) return a;
     }
-    attributes.push_back(Attribute{name, "", {}});
+    attributes.push_back(Attribute{name, "", {}, nullptr});
     return attributes.back();
   }
 };
@@ -141,6 +143,12 @@ class Importer {
     return "annotation " + Quoted(a.id) + " (line " + std::to_string(a.line) + ")";
   }
   void Warn(const std::string& key, std::string message) { warnings_.Add(key, std::move(message)); }
+  // Why `id` has no element: "\"a7\" is not imported", or what it became.
+  std::string Missing(const std::string& id) const {
+    auto it = absorbed_.find(id);
+    return Quoted(id) +
+           (it != absorbed_.end() ? " is " + it->second + ", not an element" : " is not imported");
+  }
   size_t FindTrack(std::string_view name) const {
     auto it = track_index_.find(std::string(name));
     return it == track_index_.end() ? kNone : it->second;
@@ -155,6 +163,7 @@ class Importer {
   bool ClassifyAttributeTier(const EafTier& tier);
   bool ClassifyPoseTier(const EafTier& tier);
   void ClassifyTrack(const EafTier& tier);
+  std::string ValueAttributeName(const std::string& track) const;
   std::string TextValueType(const EafTier& tier);
   void BuildTracks();
   void Build(Track& track);
@@ -182,6 +191,10 @@ class Importer {
   // The document's tiers and vocabularies by id.
   std::unordered_map<std::string_view, const EafTier*> tier_ids_;
   std::unordered_map<std::string_view, const EafVocabulary*> vocabularies_;
+  std::unordered_set<std::string_view> parents_;         // tiers that are some tier's parent
+  std::unordered_set<std::string_view> link_set_names_;  // LINK_SET_NAMEs (else ids)
+  // Annotations of attribute and pose tiers: what they became, for messages.
+  std::unordered_map<std::string_view, std::string> absorbed_;
   const EafVocabulary* FindVocabulary(std::string_view id) const {
     auto it = vocabularies_.find(id);
     return it == vocabularies_.end() ? nullptr : it->second;
@@ -199,6 +212,11 @@ class Importer {
     const EafRefLink* link;
   };
   std::vector<Group> groups_;
+  struct SetIndices {
+    std::unordered_set<int64_t> used;  // the set's element indices
+    int64_t next = 0;                  // one past the largest
+  };
+  std::unordered_map<size_t, SetIndices> set_indices_;  // by set track
   // For each group link, the annotations and groups that cross links join
   // it with.
   std::unordered_map<std::string, std::unordered_set<std::string>> crossed_;
@@ -229,13 +247,17 @@ std::string Importer::TextValueType(const EafTier& tier) {
 bool Importer::ClassifyAttributeTier(const EafTier& tier) {
   if (tier.constraint != EafConstraint::kSymbolicAssociation) return false;
   const std::string attribute = Suffix(tier.id, tier.parent);
-  if (attribute.empty()) return false;
+  // A tier that other tiers depend on is a track: an attribute has no
+  // elements to refer to.
+  if (attribute.empty() || parents_.count(tier.id) != 0) return false;
   if (options_.spec != nullptr) {
     const AnvilTrackSpec* parent = options_.spec->FindTrack(tier.parent);
     const AnvilAttributeSpec* a = parent == nullptr ? nullptr : parent->FindAttribute(attribute);
     if (a == nullptr || !IsTextType(a->valuetype) || options_.spec->FindTrack(tier.id) != nullptr) {
       return false;
     }
+  } else if (StartsWith(tier.linguistic_type, "singleton")) {
+    return false;  // our writer's singleton tracks (linguistic type "singleton")
   }
   attribute_tiers_.push_back({&tier, tier.parent, attribute});
   return true;
@@ -315,20 +337,44 @@ void Importer::ClassifyTrack(const EafTier& tier) {
                     [](const EafAnnotation& a) { return a.end_ms - a.start_ms == 1; })) {
       t.kind = Kind::kPoint;
     }
-    t.value_attribute = "value";
-    t.Declare("value", TextValueType(tier));
+    t.value_attribute = ValueAttributeName(tier.id);
+    t.Declare(t.value_attribute, TextValueType(tier));
   }
   AddTrack(std::move(t));
+}
+
+// "value", or "value_2", ... when a tier or link set "T.value" would name an
+// attribute of T so.
+std::string Importer::ValueAttributeName(const std::string& track) const {
+  std::string name = "value";
+  for (int n = 2;
+       tier_ids_.count(track + "." + name) != 0 || link_set_names_.count(track + "." + name) != 0 ||
+       link_set_names_.count(name) != 0;
+       ++n) {
+    name = "value_" + std::to_string(n);
+  }
+  return name;
 }
 
 void Importer::Classify() {
   for (const EafTier& tier : eaf_.tiers) {
     if (tier.id.empty()) {
-      Warn("", Where(tier) + ": a tier without a TIER_ID cannot be a track; left out");
+      Warn("document", Where(tier) + ": a tier without a TIER_ID cannot be a track; left out");
       continue;
     }
     if (ClassifyAttributeTier(tier) || ClassifyPoseTier(tier)) continue;
     ClassifyTrack(tier);
+  }
+  for (const Dependent& d : attribute_tiers_) {
+    for (const EafAnnotation& a : d.tier->annotations) {
+      absorbed_.emplace(a.id,
+                        "a value of attribute " + Quoted(d.attribute) + " of " + Quoted(d.track));
+    }
+  }
+  for (const Dependent& d : pose_tiers_) {
+    for (const EafAnnotation& a : d.tier->annotations) {
+      absorbed_.emplace(a.id, "a key pose of " + Quoted(d.track));
+    }
   }
 }
 
@@ -383,31 +429,58 @@ void Importer::BuildSpan(Track& track, const Track& ref) {
   }
 }
 
+// The elements of a track by start time, to find those that hold a time or
+// an interval (a subdivision's elements are not sorted by start).
+class TimeIndex {
+ public:
+  explicit TimeIndex(const std::vector<Element>& elements) : elements_(elements) {
+    order_.resize(elements.size());
+    for (size_t i = 0; i < order_.size(); ++i) order_[i] = i;
+    std::stable_sort(order_.begin(), order_.end(), [&](size_t a, size_t b) {
+      return elements[a].start_ms < elements[b].start_ms;
+    });
+    max_end_.resize(order_.size());
+    for (size_t k = 0; k < order_.size(); ++k) {
+      const int64_t end = elements[order_[k]].end_ms;
+      max_end_[k] = k == 0 ? end : std::max(max_end_[k - 1], end);
+    }
+  }
+  // The positions of the elements with start <= start_ms and end_ms <= end,
+  // latest start first. Searching backwards stops where no earlier element
+  // reaches end_ms.
+  std::vector<size_t> Holders(int64_t start_ms, int64_t end_ms) const {
+    std::vector<size_t> out;
+    auto it = std::upper_bound(order_.begin(), order_.end(), start_ms,
+                               [&](int64_t t, size_t e) { return t < elements_[e].start_ms; });
+    for (size_t k = static_cast<size_t>(it - order_.begin()); k-- > 0;) {
+      if (max_end_[k] < end_ms) break;
+      if (end_ms <= elements_[order_[k]].end_ms) out.push_back(order_[k]);
+    }
+    return out;
+  }
+
+ private:
+  const std::vector<Element>& elements_;
+  std::vector<size_t> order_;     // positions by start
+  std::vector<int64_t> max_end_;  // the largest end among order_[0..k]
+};
+
 void Importer::BuildReferring(Track& track, size_t ref_index) {
   const Track& ref = tracks_[ref_index];
-  // For containment: the largest end among ref's first k elements (sorted by
-  // start), so a search backwards stops where nothing earlier can hold it.
-  std::vector<int64_t> max_end(ref.elements.size());
-  for (size_t i = 0; i < ref.elements.size(); ++i) {
-    max_end[i] = std::max(i == 0 ? ref.elements[i].end_ms : max_end[i - 1], ref.elements[i].end_ms);
-  }
+  const TimeIndex index(ref.elements);
   const bool singleton = track.kind == Kind::kSingleton;
   for (const EafAnnotation& a : track.tier->annotations) {
     size_t parent = kNone;
     if (!a.alignable) {
       auto it = places_.find(a.ref);
       if (it != places_.end() && it->second.track == ref_index) parent = it->second.element;
-    } else if (ref.kind != Kind::kSet) {
+    } else {
       // The element of `ref` that holds the annotation's interval (for a
-      // singleton: that has its interval).
-      auto it = std::upper_bound(ref.elements.begin(), ref.elements.end(), a.start_ms,
-                                 [](int64_t t, const Element& e) { return t < e.start_ms; });
-      for (size_t i = static_cast<size_t>(it - ref.elements.begin()); i-- > 0;) {
-        if (max_end[i] < a.end_ms) break;
-        const Element& p = ref.elements[i];
-        if (singleton ? (p.start_ms == a.start_ms && p.end_ms == a.end_ms)
-                      : (p.start_ms <= a.start_ms && a.end_ms <= p.end_ms)) {
-          parent = i;
+      // singleton: that has its interval), the latest to start.
+      for (size_t p : index.Holders(a.start_ms, a.end_ms)) {
+        const Element& e = ref.elements[p];
+        if (!singleton || (e.start_ms == a.start_ms && e.end_ms == a.end_ms)) {
+          parent = p;
           break;
         }
       }
@@ -495,8 +568,8 @@ void Importer::ApplyAttributeTiers() {
     for (const EafAnnotation& a : d.tier->annotations) {
       auto it = places_.find(a.ref);
       if (it == places_.end() || it->second.track != t) {
-        Warn(d.tier->id, Where(a) + " on " + Where(*d.tier) + ": the element it describes (" +
-                             Quoted(a.ref) + ") is not imported; left out");
+        Warn(d.tier->id, Where(a) + " on " + Where(*d.tier) +
+                             ": the element it describes: " + Missing(a.ref) + "; left out");
         continue;
       }
       if (a.value.empty()) continue;
@@ -564,28 +637,63 @@ void Importer::ApplyPoseTiers() {
     }
     if (options_.spec == nullptr) tracks_[t].Declare(d.attribute, "TimestampedPose");
     Track& track = tracks_[t];
+    struct Key {
+      int64_t ms;
+      KeyPose pose;
+      const EafAnnotation* annotation;
+    };
+    std::vector<Key> keys;
     for (const EafAnnotation& a : d.tier->annotations) {
       std::optional<KeyPose> key = ReadPose(*d.tier, a);
       if (!key) continue;
-      // The element that holds the key's time.
       const double ms = std::round(key->time_s * 1000.0);
-      Element* holder = nullptr;
-      for (Element& e : track.elements) {
-        if (static_cast<double>(e.start_ms) <= ms && ms <= static_cast<double>(e.end_ms)) {
-          holder = &e;
-          break;
-        }
-      }
-      if (holder == nullptr) {
-        Warn(d.tier->id, Where(a) + " on " + Where(*d.tier) + ": no element of " +
-                             Quoted(track.name) + " holds its time " + FormatDouble(key->time_s) +
-                             " s; the key pose is left out");
+      if (!(ms >= 0.0 && ms <= 9.0e15)) {
+        Warn(d.tier->id, Where(a) + " on " + Where(*d.tier) + ": its time " +
+                             FormatDouble(key->time_s) + " s is out of range; left out");
         continue;
       }
-      if (Result<size_t> in = holder->poses[d.attribute].Insert(*options_.skeleton, *key); !in) {
-        Warn(d.tier->id, Where(a) + " on " + Where(*d.tier) + ": " + in.error().message +
-                             "; the key pose is left out");
+      keys.push_back({static_cast<int64_t>(ms), std::move(*key), &a});
+    }
+    std::stable_sort(keys.begin(), keys.end(),
+                     [](const Key& a, const Key& b) { return a.ms < b.ms; });
+    // Each key goes to the element that holds its time. Where one element
+    // ends and the next starts, a lone key belongs to the one that starts
+    // (a key at an element's start is its first), and keys of the same
+    // millisecond go one to each, in time order, as the writer lists them
+    // (the end of one element, then the start of the next).
+    const TimeIndex index(track.elements);
+    for (size_t g = 0; g < keys.size();) {
+      size_t end = g;
+      while (end < keys.size() && keys[end].ms == keys[g].ms) ++end;
+      std::vector<size_t> holders = index.Holders(keys[g].ms, keys[g].ms);
+      std::reverse(holders.begin(), holders.end());  // earliest start first
+      if (end - g == 1 && holders.size() > 1) {
+        // The first that does not end here, else the last.
+        auto open = std::find_if(holders.begin(), holders.end(),
+                                 [&](size_t p) { return track.elements[p].end_ms > keys[g].ms; });
+        holders = {open != holders.end() ? *open : holders.back()};
       }
+      for (size_t k = g; k < end; ++k) {
+        const EafAnnotation& a = *keys[k].annotation;
+        if (holders.empty()) {
+          Warn(d.tier->id, Where(a) + " on " + Where(*d.tier) + ": no element of " +
+                               Quoted(track.name) + " holds its time " +
+                               FormatDouble(keys[k].pose.time_s) + " s; the key pose is left out");
+          continue;
+        }
+        KeyPoseTrack& poses =
+            track.elements[holders[std::min(k - g, holders.size() - 1)]].poses[d.attribute];
+        const size_t before = poses.size();
+        if (Result<size_t> in = poses.Insert(*options_.skeleton, keys[k].pose); !in) {
+          Warn(d.tier->id, Where(a) + " on " + Where(*d.tier) + ": " + in.error().message +
+                               "; the key pose is left out");
+        } else if (poses.size() == before) {
+          Warn(d.tier->id, Where(a) + " on " + Where(*d.tier) + ": another key pose of the same " +
+                               "element has the same time " + FormatDouble(keys[k].pose.time_s) +
+                               " s; this one replaces it");
+        }
+      }
+      g = end;
     }
   }
 }
@@ -599,7 +707,11 @@ std::optional<int64_t> SetIndex(std::string_view name, std::string_view set) {
   const std::string_view digits = name.substr(set.size() + 1, name.size() - set.size() - 2);
   int64_t v = 0;
   const auto [p, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), v);
-  if (ec != std::errc() || p != digits.data() + digits.size() || v < 0) return std::nullopt;
+  // ANVIL's indices are Java ints.
+  if (ec != std::errc() || p != digits.data() + digits.size() || v < 0 ||
+      v > std::numeric_limits<int32_t>::max()) {
+    return std::nullopt;
+  }
   return v;
 }
 
@@ -616,13 +728,11 @@ void Importer::ReadGroupLinks() {
     const std::string set_name = ls.name.empty() ? ls.id : ls.name;
     if (set_name.empty()) {
       if (!ls.links.empty()) {
-        Warn("", "a reference link set without a name or id cannot be a set; left out");
+        Warn("document", "a reference link set without a name or id cannot be a set; left out");
       }
       continue;
     }
     size_t s = kNone;
-    std::unordered_set<int64_t> used;  // the set's element indices
-    int64_t next = 0;                  // one past the largest
     for (const EafRefLink& link : ls.links) {
       if (!link.group) continue;
       if (s == kNone) {
@@ -630,12 +740,13 @@ void Importer::ReadGroupLinks() {
         if (s == kNone) break;
       }
       Track& set = tracks_[s];
+      SetIndices& indices = set_indices_[s];
       Element e;
       e.value = link.value;
       const std::optional<int64_t> index = SetIndex(link.name, set_name);
-      e.index = index && used.count(*index) == 0 ? *index : next;
-      used.insert(e.index);
-      next = std::max(next, e.index + 1);
+      e.index = index && indices.used.count(*index) == 0 ? *index : indices.next;
+      indices.used.insert(e.index);
+      indices.next = std::max(indices.next, e.index + 1);
       places_[link.id] = Place{s, set.elements.size()};
       groups_.push_back({s, set.elements.size(), &link});
       set.elements.push_back(std::move(e));
@@ -653,10 +764,11 @@ size_t Importer::AddSet(const std::string& name) {
       return kNone;
     }
   }
-  if (FindTrack(name) != kNone) {
+  if (const size_t existing = FindTrack(name); existing != kNone) {
+    // Two link sets of one name (ELAN allows it) hold one set's elements.
+    if (tracks_[existing].kind == Kind::kSet) return existing;
     Warn(name, "reference link set " + Quoted(name) +
-                   ": a track or set of that name is imported already; its group links are left "
-                   "out");
+                   ": a track of that name is imported already; its group links are left out");
     return kNone;
   }
   Track set;
@@ -679,20 +791,25 @@ void Importer::ReadCrossLinks() {
     const std::string set_name = ls.name.empty() ? ls.id : ls.name;
     for (const EafRefLink& link : ls.links) {
       if (link.group) continue;
+      // Every cross link, imported or not, says which REFS of a group are
+      // not its members.
+      crossed_[link.ref1].insert(link.ref2);
+      crossed_[link.ref2].insert(link.ref1);
       auto from = places_.find(link.ref1);
       auto to = places_.find(link.ref2);
       if (from == places_.end() || to == places_.end()) {
         Warn(set_name, "reference link " + Quoted(link.id) + " in " + Quoted(set_name) + ": " +
-                           Quoted(from == places_.end() ? link.ref1 : link.ref2) +
-                           " is not imported; the link is left out");
+                           Missing(from == places_.end() ? link.ref1 : link.ref2) +
+                           "; the link is left out");
         continue;
       }
       Track& source = tracks_[from->second.track];
       std::string attribute = Suffix(set_name, source.name);
       if (attribute.empty()) attribute = set_name;
       if (attribute.empty()) {
-        Warn("", "reference link " + Quoted(link.id) +
-                     " is in a set without a name or id, which would name its attribute; left out");
+        Warn("document",
+             "reference link " + Quoted(link.id) +
+                 " is in a set without a name or id, which would name its attribute; left out");
         continue;
       }
       if (options_.spec != nullptr) {
@@ -714,8 +831,6 @@ void Importer::ReadCrossLinks() {
       const Track& target = tracks_[to->second.track];
       source.elements[from->second.element].AttributeNamed(attribute).links.push_back(
           AnvilValueLink{target.name, target.elements[to->second.element].index});
-      crossed_[link.ref1].insert(link.ref2);
-      crossed_[link.ref2].insert(link.ref1);
     }
   }
 }
@@ -756,7 +871,7 @@ void Importer::AddGroupMembers() {
       auto to = places_.find(r);
       if (to == places_.end()) {
         Warn(set.name, "group link " + Quoted(g.link->id) + " of " + Quoted(set.name) + ": " +
-                           Quoted(r) + " is not imported; that member is left out");
+                           Missing(r) + "; that member is left out");
         continue;
       }
       if (attribute.empty()) {
@@ -774,12 +889,12 @@ void Importer::AddGroupMembers() {
 
 std::string Seconds(int64_t ms) { return FormatDouble(static_cast<double>(ms) / 1000.0); }
 
-void AppendAttribute(pugi::xml_node el, const std::string& name, const std::string& text,
-                     const std::vector<AnvilValueLink>& links) {
+void AppendAttribute(pugi::xml_node el, const Attribute& attribute, const Skeleton* skeleton) {
   pugi::xml_node a = el.append_child("attribute");
-  a.append_attribute("name") = name.c_str();
-  if (!text.empty()) a.text() = text.c_str();
-  for (const AnvilValueLink& l : links) {
+  a.append_attribute("name") = attribute.name.c_str();
+  if (!attribute.text.empty()) a.text() = attribute.text.c_str();
+  if (attribute.poses != nullptr) anvil_internal::AppendKeyPoses(a, *skeleton, *attribute.poses);
+  for (const AnvilValueLink& l : attribute.links) {
     pugi::xml_node v = a.append_child("value-link");
     v.append_attribute("ref-track") = l.track.c_str();
     v.append_attribute("ref-index") = std::to_string(l.index).c_str();
@@ -787,17 +902,18 @@ void AppendAttribute(pugi::xml_node el, const std::string& name, const std::stri
 }
 
 // The relative path ANVIL wants for the video: RELATIVE_MEDIA_URL without
-// "./", else the last part of MEDIA_URL.
+// "./", else the last part of MEDIA_URL, decoded.
 std::string VideoSrc(const EafDocument& eaf) {
   if (eaf.media.empty()) return "";
   const EafMedia& m = eaf.media.front();
   std::string src = m.relative_url.empty() ? m.url : m.relative_url;
-  if (StartsWith(src, "./")) return src.substr(2);
-  if (m.relative_url.empty()) {
+  if (StartsWith(src, "./")) {
+    src = src.substr(2);
+  } else if (m.relative_url.empty()) {
     const size_t slash = src.rfind('/');
     if (slash != std::string::npos) src = src.substr(slash + 1);
   }
-  return src;
+  return PercentDecode(src);
 }
 
 std::string Importer::AnnotationXml() const {
@@ -808,7 +924,8 @@ std::string Importer::AnnotationXml() const {
   pugi::xml_node root = doc.append_child("annotation");
   pugi::xml_node head = root.append_child("head");
   head.append_child("specification").append_attribute("src") = options_.spec_src.c_str();
-  if (const std::string video = VideoSrc(eaf_); !video.empty()) {
+  if (const std::string video = options_.video_src.empty() ? VideoSrc(eaf_) : options_.video_src;
+      !video.empty()) {
     pugi::xml_node v = head.append_child("video");
     v.append_attribute("src") = video.c_str();
     v.append_attribute("master") = "true";
@@ -870,9 +987,12 @@ std::string Importer::AnnotationXml() const {
       // there is one) or of the tiers and link sets.
       std::vector<Attribute> attributes;
       if (!e.value.empty() && !t.value_attribute.empty()) {
-        attributes.push_back(Attribute{t.value_attribute, e.value, {}});
+        attributes.push_back(Attribute{t.value_attribute, e.value, {}, nullptr});
       }
       attributes.insert(attributes.end(), e.attributes.begin(), e.attributes.end());
+      for (const auto& [name, keys] : e.poses) {
+        if (!keys.empty()) attributes.push_back(Attribute{name, "", {}, &keys});
+      }
       if (t.spec != nullptr) {
         auto rank = [&](const Attribute& a) {
           for (size_t i = 0; i < t.spec->attributes.size(); ++i) {
@@ -883,7 +1003,7 @@ std::string Importer::AnnotationXml() const {
         std::stable_sort(attributes.begin(), attributes.end(),
                          [&](const Attribute& a, const Attribute& b) { return rank(a) < rank(b); });
       }
-      for (const Attribute& a : attributes) AppendAttribute(el, a.name, a.text, a.links);
+      for (const Attribute& a : attributes) AppendAttribute(el, a, options_.skeleton);
     }
   }
   return anvil_internal::SaveUtf8(doc);
@@ -899,20 +1019,16 @@ std::string Importer::SpecXml() const {
   pugi::xml_node root = doc.append_child("annotation-spec");
   pugi::xml_node head = root.append_child("head");
   pugi::xml_node types = head.append_child("valuetype-def");
-  std::vector<std::string> sets;
+  std::unordered_set<std::string_view> sets;
   for (const Track& t : tracks_) {
     for (const AttributeDecl& d : t.declared) {
       const EafVocabulary* v = FindVocabulary(d.valuetype);
-      if (v == nullptr || std::find(sets.begin(), sets.end(), v->id) != sets.end()) continue;
-      sets.push_back(v->id);
+      if (v == nullptr || !sets.insert(v->id).second) continue;
       pugi::xml_node set = types.append_child("valueset");
       set.append_attribute("name") = v->id.c_str();
-      std::vector<std::string_view> seen;
+      std::unordered_set<std::string_view> seen;
       for (const EafVocabularyEntry& entry : v->entries) {
-        if (entry.value.empty() || std::find(seen.begin(), seen.end(), entry.value) != seen.end()) {
-          continue;
-        }
-        seen.push_back(entry.value);
+        if (entry.value.empty() || !seen.insert(entry.value).second) continue;
         set.append_child("value-el").text() = entry.value.c_str();
       }
     }
@@ -968,6 +1084,12 @@ Result<EafImport> Importer::Run() {
   }
   for (const EafTier& t : eaf_.tiers) tier_ids_.emplace(t.id, &t);
   for (const EafVocabulary& v : eaf_.vocabularies) vocabularies_.emplace(v.id, &v);
+  for (const EafTier& t : eaf_.tiers) {
+    if (!t.parent.empty()) parents_.insert(t.parent);
+  }
+  for (const EafRefLinkSet& ls : eaf_.link_sets) {
+    link_set_names_.insert(ls.name.empty() ? std::string_view(ls.id) : std::string_view(ls.name));
+  }
   Classify();
   if (tracks_.empty()) {
     return Fail(ErrorCode::kInvalidArgument, "no tier of the EAF document is a track of the spec");
@@ -992,13 +1114,7 @@ Result<EafImport> Importer::Run() {
     out.elements += static_cast<int64_t>(t.elements.size());
     for (const Element& e : t.elements) {
       for (const Attribute& a : e.attributes) out.links += static_cast<int64_t>(a.links.size());
-      for (const auto& [attribute, keys] : e.poses) {
-        if (keys.empty()) continue;
-        Result<void> w =
-            out.annotation.WriteKeyPoses(*options_.skeleton, t.name, e.index, keys, attribute);
-        if (!w) return tl::unexpected(w.error());
-        out.key_poses += static_cast<int64_t>(keys.size());
-      }
+      for (const auto& [name, keys] : e.poses) out.key_poses += static_cast<int64_t>(keys.size());
     }
   }
   out.warnings = warnings_.Finish();
@@ -1006,6 +1122,43 @@ Result<EafImport> Importer::Run() {
 }
 
 }  // namespace
+
+std::string PercentDecode(std::string_view uri) {
+  auto hex = [](char c) -> int {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+  };
+  std::string out;
+  out.reserve(uri.size());
+  for (size_t i = 0; i < uri.size(); ++i) {
+    if (uri[i] == '%' && i + 2 < uri.size() && hex(uri[i + 1]) >= 0 && hex(uri[i + 2]) >= 0) {
+      out += static_cast<char>(hex(uri[i + 1]) * 16 + hex(uri[i + 2]));
+      i += 2;
+    } else {
+      out += uri[i];
+    }
+  }
+  return out;
+}
+
+std::string FileUrlPath(std::string_view url) {
+  if (!StartsWith(url, "file:")) return "";
+  url.remove_prefix(5);
+  if (StartsWith(url, "///")) {
+    url.remove_prefix(2);  // an empty host
+  } else if (StartsWith(url, "//localhost/")) {
+    url.remove_prefix(11);
+  }
+  std::string path = PercentDecode(url);
+  // "/C:/..." is a Windows drive.
+  if (path.size() >= 3 && path[0] == '/' && std::isalpha(static_cast<unsigned char>(path[1])) &&
+      path[2] == ':') {
+    path.erase(0, 1);
+  }
+  return path;
+}
 
 Result<EafImport> ImportEaf(const EafDocument& eaf, const EafImportOptions& options) {
   return Importer(eaf, options).Run();

@@ -38,6 +38,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/formats/anvil_annotation.h"
@@ -61,6 +62,11 @@ struct EafImportOptions {
   // The skeleton= of an inferred spec's pose attributes ("default" or a
   // COLLADA path).
   std::string skeleton_name = "default";
+  // The <video src> to write. Empty: from the first MEDIA_DESCRIPTOR, its
+  // RELATIVE_MEDIA_URL without "./", else the file name of its MEDIA_URL,
+  // percent-decoded (the CLI resolves the media against the EAF's and the
+  // annotation's directories instead).
+  std::string video_src;
 };
 
 struct EafImport {
@@ -73,6 +79,15 @@ struct EafImport {
   int64_t links = 0;      // <value-link>s
   int64_t key_poses = 0;  // key poses written
 };
+
+// Every %XX of a URI (part) decoded: "My%20Clip%20(1).mp4" -> "My Clip (1).mp4".
+// A '%' without two hex digits after it stays as it is.
+std::string PercentDecode(std::string_view uri);
+
+// The local path of a file: URL, percent-decoded: "file:///data/a%20b.mp4"
+// -> "/data/a b.mp4", "file:/data/x.wav" -> "/data/x.wav",
+// "file:///C:/v.mp4" -> "C:/v.mp4"; "" for any other URL.
+std::string FileUrlPath(std::string_view url);
 
 // Fails with kInvalidArgument when the document has no tier, or when no tier
 // maps onto the given spec; everything else that does not map is a warning.

@@ -340,6 +340,11 @@ TEST(CliImport, AnExportedEafComesBackAsAnAnnotationThatSamples) {
                                               back->specification_src()),
             std::filesystem::weakly_canonical(spec));
   EXPECT_FALSE(std::filesystem::exists(dir + "/with/back-spec.xml"));
+  // The video is where the original's is, though the EAF, the original and
+  // the import sit in three directories.
+  EXPECT_EQ(std::filesystem::weakly_canonical(std::filesystem::path(dir) / "with" /
+                                              back->master_video_src()),
+            std::filesystem::weakly_canonical(testing::SourcePath("examples/gestures.mp4")));
   const std::vector<std::string> sample = {"sample", "", "--track", "gesture", "--element", "1",
                                            "--jsonl"};
   std::vector<std::string> a = sample, b = sample;

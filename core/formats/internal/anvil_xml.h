@@ -104,6 +104,22 @@ std::vector<std::string_view> Tokens(std::string_view text);
 // "\"text\"", for messages.
 inline std::string Quoted(std::string_view text) { return "\"" + std::string(text) + "\""; }
 
+}  // namespace pb::anvil_internal
+
+namespace pb {
+class KeyPoseTrack;
+class Skeleton;
+}  // namespace pb
+
+namespace pb::anvil_internal {
+
+// Appends `keys` to a TimestampedPose <attribute> as <pose> elements (every
+// joint of every key, <root> only where it differs from the skeleton's rest
+// root), the form AnvilAnnotation::WriteKeyPoses writes and ReadKeyPoses
+// reads (docs/formats/anvil-pose.md). Each pose must have the skeleton's
+// joint count. Defined in anvil_annotation.cc.
+void AppendKeyPoses(pugi::xml_node attribute, const Skeleton& skeleton, const KeyPoseTrack& keys);
+
 // Warnings for people, at most 10 per key (a track, a tier) and then one
 // line with how many more there were.
 class Warnings {

@@ -171,7 +171,7 @@ TEST(EafImport, GesturesExampleComesBackWithItsSpec) {
   EXPECT_EQ(compared, 5u);
   EXPECT_EQ(back.master_video_src(), doc->master_video_src());
   EXPECT_EQ(back.HeadInfo("coder"), "eaf_import_test");  // the EAF's AUTHOR
-  EXPECT_EQ(back.specification_src(), "spec.xml");  // what the options said
+  EXPECT_EQ(back.specification_src(), "spec.xml");       // what the options said
 }
 
 TEST(EafImport, GesturesExampleWithoutASpecInfersOne) {
@@ -227,6 +227,8 @@ struct CanonicalEaf {
   std::map<std::string, Tier> tiers;
   // link set name -> sorted (kind, name, value, type, ends)
   std::map<std::string, std::multiset<std::string>> links;
+  std::vector<std::string> media;  // relative URL and MIME type of each
+  std::string author;
   bool operator==(const CanonicalEaf&) const = default;
 };
 
@@ -243,6 +245,8 @@ CanonicalEaf Canonical(const EafDocument& eaf) {
     }
   }
   CanonicalEaf c;
+  for (const EafMedia& m : eaf.media) c.media.push_back(m.relative_url + " " + m.mime_type);
+  c.author = eaf.author;
   for (const EafTier& t : eaf.tiers) {
     CanonicalEaf::Tier& ct = c.tiers[t.id];
     ct.parent = t.parent;
@@ -293,6 +297,8 @@ void ExpectSameCanonical(const CanonicalEaf& a, const CanonicalEaf& b) {
     EXPECT_TRUE(a.tiers.count(id)) << "tier " << id << " is new";
   }
   EXPECT_EQ(a.links, b.links);
+  EXPECT_EQ(a.media, b.media);
+  EXPECT_EQ(a.author, b.author);
 }
 
 // Export A, import it (with `import_spec`, else inferring one), export the
@@ -433,6 +439,16 @@ TEST(EafImportConformance, TwoPeopleComesBackWithMySpec) {
     }
     EXPECT_EQ(Elements(rt.imported->annotation, t.name), want) << t.name;
   }
+  // The only other track is the one mySpec declares and twoPeople leaves
+  // empty (the writer gives it an empty tier).
+  std::set<std::string> extra;
+  for (const AnvilTrackInfo& t : rt.imported->annotation.Tracks()) extra.insert(t.name);
+  for (const AnvilTrackInfo& t : doc->Tracks()) extra.erase(t.name);
+  EXPECT_EQ(extra, std::set<std::string>{"hands.right"});
+  EXPECT_TRUE(rt.imported->annotation.ElementDetails("hands.right")->empty());
+  // Percent-encoded in EAF, "smallTP (1).avi" again.
+  EXPECT_EQ(rt.imported->annotation.master_video_src(), doc->master_video_src());
+  EXPECT_EQ(doc->master_video_src(), "smallTP (1).avi");
 }
 
 TEST(EafImportConformance, TwoPeopleIsAFixedPointWithAnInferredSpec) {
@@ -485,6 +501,11 @@ TEST(EafImportConformance, SppasSampleBecomesOneTrackPerTier) {
     Result<std::vector<AnvilElementDetail>> details = doc.ElementDetails(tier.id);
     ASSERT_TRUE(details) << details.error().ToString();
     ASSERT_EQ(details->size(), tier.annotations.size());
+    if (std::string(want_type) == "primary") {
+      EXPECT_TRUE(std::is_sorted(
+          details->begin(), details->end(),
+          [](const auto& a, const auto& b) { return *a.info.start_s < *b.info.start_s; }));
+    }
     elements += static_cast<int64_t>(details->size());
     std::multiset<std::pair<int64_t, std::string>> want, got;
     for (const EafAnnotation& a : tier.annotations) want.emplace(a.start_ms, a.value);
@@ -512,6 +533,44 @@ TEST(EafImportConformance, SppasSampleBecomesOneTrackPerTier) {
       for (const auto& [t, v2] : want) want_values.insert(v2);
       for (const auto& [t, v2] : got) got_values.insert(v2);
       EXPECT_EQ(got_values, want_values);
+    }
+    // Each element of a referring track names the element of its parent
+    // tier's annotation: the one it refers to (REF_ANNOTATION) or the one
+    // that holds its interval (a time subdivision). Parent elements are the
+    // parent's annotations in time order.
+    if (std::string(want_type) != "primary") {
+      const EafTier* parent = eaf->FindTier(tier.parent);
+      ASSERT_NE(parent, nullptr);
+      std::vector<const EafAnnotation*> by_time;
+      for (const EafAnnotation& a : parent->annotations) by_time.push_back(&a);
+      std::stable_sort(by_time.begin(), by_time.end(), [](const auto* a, const auto* b) {
+        return std::pair(a->start_ms, a->end_ms) < std::pair(b->start_ms, b->end_ms);
+      });
+      std::map<std::string, int64_t> index_of;
+      for (size_t i = 0; i < by_time.size(); ++i)
+        index_of[by_time[i]->id] = static_cast<int64_t>(i);
+      std::multiset<std::pair<int64_t, std::string>> want_refs, got_refs;
+      for (const EafAnnotation& a : tier.annotations) {
+        int64_t p = -1;
+        if (!a.alignable) {
+          p = index_of.at(a.ref);
+        } else {
+          for (size_t i = 0; i < by_time.size(); ++i) {
+            if (by_time[i]->start_ms <= a.start_ms && a.end_ms <= by_time[i]->end_ms) {
+              p = static_cast<int64_t>(i);
+            }
+          }
+        }
+        want_refs.emplace(p, a.value);
+      }
+      for (const AnvilElementDetail& d : *details) {
+        std::string value;
+        for (const AnvilAttributeValue& a : d.attributes) {
+          if (a.name == "value") value = a.text;
+        }
+        got_refs.emplace(d.group_ref ? *d.group_ref : d.ref_index.value_or(-2), value);
+      }
+      EXPECT_EQ(got_refs, want_refs);
     }
   }
   EXPECT_EQ(imported->elements, elements);
@@ -726,6 +785,194 @@ TEST(EafImport, GroupLinksWithoutCrossLinksBecomeSetMembers) {
   const AnvilAttributeSpec* w_link = imported->spec->FindTrack("w")->FindAttribute("people");
   ASSERT_NE(w_link, nullptr);
   EXPECT_EQ(w_link->valuetype, "MultiLink");
+}
+
+// Key poses on the boundary of two elements come back to their own element:
+// a lone key at the start of the later one, and an end key of the earlier
+// one together with a start key of the later one.
+TEST(EafImport, KeyPosesOnSharedBoundariesComeBackToTheirElements) {
+  const Skeleton skeleton = DefaultHumanoid();
+  AnvilAnnotation doc = AnvilAnnotation::Create("spec.xml", "v.mp4");
+  ASSERT_TRUE(doc.AddElement("g", 0, 1.0, 2.0));
+  ASSERT_TRUE(doc.AddElement("g", 1, 2.0, 3.0));
+  ASSERT_TRUE(doc.AddElement("g", 2, 3.0, 4.0));
+  const int elbow = *skeleton.FindJoint("l_elbow");
+  auto key = [&](double t, double angle) {
+    KeyPose k;
+    k.time_s = t;
+    k.frame = static_cast<int64_t>(t * 25);
+    k.pose = Pose::Rest(skeleton);
+    k.pose.local_rotations[static_cast<size_t>(elbow)] =
+        Quat(Eigen::AngleAxisd(angle, Vec3::UnitX()));
+    return k;
+  };
+  auto track = [&](std::vector<KeyPose> keys) {
+    KeyPoseTrack t;
+    for (KeyPose& k : keys) EXPECT_TRUE(t.Insert(skeleton, std::move(k)));
+    return t;
+  };
+  // Element 0 ends where 1 starts, with no key there; 1 ends at 3.0 with a
+  // key, and 2 starts at 3.0 with a key too.
+  ASSERT_TRUE(doc.WriteKeyPoses(skeleton, "g", 0, track({key(1.0, 0.1), key(1.5, 0.2)})));
+  ASSERT_TRUE(doc.WriteKeyPoses(skeleton, "g", 1, track({key(2.0, 0.3), key(3.0, 0.4)})));
+  ASSERT_TRUE(doc.WriteKeyPoses(skeleton, "g", 2, track({key(3.0, 0.5), key(3.5, 0.6)})));
+  Result<AnvilSpec> spec = AnvilSpec::Parse(R"(<annotation-spec><body>
+    <track-spec name="g" type="primary"><attribute name="pose" valuetype="TimestampedPose"/></track-spec>
+  </body></annotation-spec>)",
+                                            "spec.xml");
+  ASSERT_TRUE(spec);
+  for (const AnvilSpec* import_spec :
+       {static_cast<const AnvilSpec*>(&*spec), static_cast<const AnvilSpec*>(nullptr)}) {
+    RoundTrip rt = ExportAndImport(doc, &*spec, import_spec, skeleton);
+    ASSERT_TRUE(rt.imported);
+    EXPECT_TRUE(rt.imported->warnings.empty()) << Joined(rt.imported->warnings);
+    size_t compared = 0;
+    ExpectSameKeyPoses(doc, rt.imported->annotation, skeleton, "g", "pose", &compared);
+    EXPECT_EQ(compared, 6u);
+  }
+}
+
+TEST(EafImport, SameTimeKeyPosesOfOneElementSaySoAndTheLastStays) {
+  const std::string a = R"({"t":1.5,"joints":{"head":[1,0,0,0]}})";
+  const std::string b = R"({"t":1.5,"frame":7,"joints":{"head":[1,0,0,0]}})";
+  std::string slots = kSlots;
+  slots +=
+      R"(<TIME_SLOT TIME_SLOT_ID="p1" TIME_VALUE="1500"/><TIME_SLOT TIME_SLOT_ID="p2" TIME_VALUE="1501"/>)";
+  const EafDocument eaf = Read(
+      Eaf("  <TIER TIER_ID=\"g\" LINGUISTIC_TYPE_REF=\"free\">" + Aligned("a1", "ts1", "ts2", "x") +
+              "</TIER>\n  <TIER TIER_ID=\"g.pose\" LINGUISTIC_TYPE_REF=\"free\">" +
+              Aligned("p1", "p1", "p2", a) + Aligned("p2", "p1", "p2", b) + "</TIER>",
+          slots));
+  const Skeleton skeleton = DefaultHumanoid();
+  EafImportOptions options;
+  options.skeleton = &skeleton;
+  Result<EafImport> imported = ImportEaf(eaf, options);
+  ASSERT_TRUE(imported) << imported.error().ToString();
+  ASSERT_EQ(imported->warnings.size(), 1u) << Joined(imported->warnings);
+  EXPECT_THAT(imported->warnings[0],
+              HasSubstr("annotation \"p2\" (line 8) on tier \"g.pose\" (line 8): another key pose "
+                        "of the same element has the same time 1.5 s; this one replaces it"));
+  EXPECT_EQ(imported->key_poses, 1);
+  Result<KeyPoseTrack> keys = imported->annotation.ReadKeyPoses(skeleton, "g", 0, "pose");
+  ASSERT_TRUE(keys) << keys.error().ToString();
+  ASSERT_EQ(keys->size(), 1u);
+  EXPECT_EQ(keys->keys()[0].frame, 7);
+}
+
+// A singleton track named like an attribute tier ("T.A" under T) stays a
+// track when tiers depend on it, or when its linguistic type says so.
+TEST(EafImport, SingletonsNamedLikeAttributesStayTracks) {
+  Result<AnvilAnnotation> doc = AnvilAnnotation::Parse(R"(<annotation><head/><body>
+    <track name="gesture" type="primary">
+      <el index="0" start="1" end="2"><attribute name="a">one</attribute></el>
+      <el index="1" start="2" end="3"><attribute name="a">two</attribute></el>
+    </track>
+    <track name="gesture.detail" type="singleton" ref="gesture">
+      <el index="0" ref="1"><attribute name="d">dd</attribute><attribute name="e">ee</attribute></el>
+    </track>
+    <track name="gesture.note" type="singleton" ref="gesture">
+      <el index="0" ref="0"><attribute name="n">nn</attribute></el>
+    </track>
+  </body></annotation>)",
+                                                       "a.anvil");
+  ASSERT_TRUE(doc) << doc.error().ToString();
+  Result<AnvilSpec> spec = AnvilSpec::Parse(R"(<annotation-spec><body>
+    <track-spec name="gesture" type="primary"><attribute name="a"/></track-spec>
+    <track-spec name="gesture.detail" type="singleton" ref="gesture">
+      <attribute name="d"/><attribute name="e"/>
+    </track-spec>
+    <track-spec name="gesture.note" type="singleton" ref="gesture"><attribute name="n"/></track-spec>
+  </body></annotation-spec>)",
+                                            "s.xml");
+  ASSERT_TRUE(spec) << spec.error().ToString();
+  const Skeleton skeleton = DefaultHumanoid();
+  RoundTrip rt = ExportAndImport(*doc, &*spec, nullptr, skeleton);
+  ASSERT_TRUE(rt.imported);
+  EXPECT_TRUE(rt.imported->warnings.empty()) << Joined(rt.imported->warnings);
+  const AnvilAnnotation& back = rt.imported->annotation;
+  std::map<std::string, std::string> types;
+  for (const AnvilTrackInfo& t : back.Tracks()) types[t.name] = t.type;
+  EXPECT_EQ(types, (std::map<std::string, std::string>{{"gesture", "primary"},
+                                                       {"gesture.detail", "singleton"},
+                                                       {"gesture.note", "singleton"}}));
+  const std::vector<ElementValue> detail = Elements(back, "gesture.detail");
+  ASSERT_EQ(detail.size(), 1u);
+  EXPECT_EQ(detail[0].ref_index, 1);
+  EXPECT_EQ(detail[0].attributes.at("value").first, "dd");
+  EXPECT_EQ(detail[0].attributes.at("e").first, "ee");
+  EXPECT_EQ(Elements(back, "gesture.note").at(0).attributes.at("value").first, "nn");
+
+  // An ELAN-made document: no linguistic type says "singleton", but tier
+  // "w.x.y" depends on "w.x", so "w.x" is a track and "y" its attribute.
+  const EafDocument eaf = Read(Eaf(
+      "  <TIER TIER_ID=\"w\" LINGUISTIC_TYPE_REF=\"free\">" + Aligned("a1", "ts1", "ts2", "x") +
+          "</TIER>\n  <TIER TIER_ID=\"w.x\" LINGUISTIC_TYPE_REF=\"assoc\" PARENT_REF=\"w\">"
+          "<ANNOTATION><REF_ANNOTATION ANNOTATION_ID=\"r1\" ANNOTATION_REF=\"a1\">"
+          "<ANNOTATION_VALUE>rx</ANNOTATION_VALUE></REF_ANNOTATION></ANNOTATION></TIER>\n"
+          "  <TIER TIER_ID=\"w.x.y\" LINGUISTIC_TYPE_REF=\"assoc\" PARENT_REF=\"w.x\">"
+          "<ANNOTATION><REF_ANNOTATION ANNOTATION_ID=\"r2\" ANNOTATION_REF=\"r1\">"
+          "<ANNOTATION_VALUE>ry</ANNOTATION_VALUE></REF_ANNOTATION></ANNOTATION></TIER>",
+      kSlots));
+  Result<EafImport> elan = ImportEaf(eaf, EafImportOptions{});
+  ASSERT_TRUE(elan) << elan.error().ToString();
+  EXPECT_TRUE(elan->warnings.empty()) << Joined(elan->warnings);
+  const std::vector<ElementValue> wx = Elements(elan->annotation, "w.x");
+  ASSERT_EQ(wx.size(), 1u);
+  EXPECT_EQ(wx[0].ref_index, 0);
+  EXPECT_EQ(wx[0].attributes.at("value").first, "rx");
+  EXPECT_EQ(wx[0].attributes.at("y").first, "ry");
+  EXPECT_EQ(elan->annotation.Tracks().size(), 2u);
+}
+
+// Without a spec the value attribute is "value", unless a tier or link set
+// "T.value" names another attribute of T so.
+TEST(EafImport, TheInventedValueAttributeGivesWayToARealOne) {
+  Result<AnvilAnnotation> doc = AnvilAnnotation::Parse(R"(<annotation><head/><body>
+    <track name="w" type="primary">
+      <el index="0" start="1" end="2">
+        <attribute name="token">hi</attribute><attribute name="value">7</attribute>
+      </el>
+    </track>
+  </body></annotation>)",
+                                                       "a.anvil");
+  ASSERT_TRUE(doc) << doc.error().ToString();
+  Result<AnvilSpec> spec = AnvilSpec::Parse(R"(<annotation-spec><body>
+    <track-spec name="w" type="primary"><attribute name="token"/><attribute name="value"/></track-spec>
+  </body></annotation-spec>)",
+                                            "s.xml");
+  ASSERT_TRUE(spec) << spec.error().ToString();
+  const Skeleton skeleton = DefaultHumanoid();
+  RoundTrip rt = ExportAndImport(*doc, &*spec, nullptr, skeleton);
+  ASSERT_TRUE(rt.imported);
+  const std::vector<ElementValue> w = Elements(rt.imported->annotation, "w");
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_EQ(w[0].attributes.at("value_2").first, "hi");
+  EXPECT_EQ(w[0].attributes.at("value").first, "7");
+  const AnvilTrackSpec* ws = rt.imported->spec->FindTrack("w");
+  ASSERT_NE(ws, nullptr);
+  ASSERT_EQ(ws->attributes.size(), 2u);
+  EXPECT_EQ(ws->attributes[0].name, "value_2");
+  EXPECT_EQ(ws->attributes[1].name, "value");
+}
+
+TEST(EafImport, MediaUrlsArePercentDecoded) {
+  EXPECT_EQ(PercentDecode("My%20Clip%20(1).mp4"), "My Clip (1).mp4");
+  EXPECT_EQ(PercentDecode("100%"), "100%");
+  EXPECT_EQ(PercentDecode("%zz%4"), "%zz%4");
+  EXPECT_EQ(PercentDecode("%c3%a9"), "\xc3\xa9");
+  EXPECT_EQ(FileUrlPath("file:///data/a%20b.mp4"), "/data/a b.mp4");
+  EXPECT_EQ(FileUrlPath("file:/data/x.wav"), "/data/x.wav");
+  EXPECT_EQ(FileUrlPath("file:///C:/Users/me/My%20Video.mp4"), "C:/Users/me/My Video.mp4");
+  EXPECT_EQ(FileUrlPath("file://localhost/srv/v.mp4"), "/srv/v.mp4");
+  EXPECT_EQ(FileUrlPath("rtsp://cam/1"), "");
+  // Without a relative URL, the video is MEDIA_URL's file name.
+  EafDocument eaf = Read(Eaf("  <TIER TIER_ID=\"w\" LINGUISTIC_TYPE_REF=\"free\">" +
+                                 Aligned("a1", "ts1", "ts2", "x") + "</TIER>",
+                             kSlots));
+  eaf.media.push_back(EafMedia{"file:///C:/Users/me/My%20Video.mp4", "", "video/mp4", ""});
+  Result<EafImport> imported = ImportEaf(eaf, EafImportOptions{});
+  ASSERT_TRUE(imported) << imported.error().ToString();
+  EXPECT_EQ(imported->annotation.master_video_src(), "My Video.mp4");
 }
 
 }  // namespace
