@@ -76,10 +76,14 @@ std::string JsonString(std::string_view s) {
   return out;
 }
 
-// The documented text form of a key pose (docs/formats/eaf-export.md).
-std::string PoseJson(const Skeleton& skeleton, const KeyPose& key) {
+// The documented text form of a key pose (docs/formats/eaf-export.md);
+// `element` is the annotation id of the element that holds it ("" when the
+// element is not exported).
+std::string PoseJson(const Skeleton& skeleton, const KeyPose& key, const std::string& element) {
   std::string out = "{\"t\":" + FormatDouble(key.time_s) +
-                    ",\"frame\":" + std::to_string(key.frame) + ",\"root\":[";
+                    ",\"frame\":" + std::to_string(key.frame);
+  if (!element.empty()) out += ",\"element\":" + JsonString(element);
+  out += ",\"root\":[";
   const Vec3& r = key.pose.root_translation_m;
   out += FormatDouble(r.x()) + "," + FormatDouble(r.y()) + "," +
          FormatDouble(r.z()) + "],\"joints\":{";
@@ -888,6 +892,8 @@ void EafBuilder::AddPoseTier(TrackModel& t, const AttrModel& a) {
     if (!has) continue;
     Result<KeyPoseTrack> keys =
         doc_.ReadKeyPoses(skeleton, t.name, e.info.index, a.name);
+    const auto exported = t.results.find(e.info.index);
+    const std::string element_id = exported != t.results.end() ? exported->second.id : "";
     if (!keys) {
       Warn(t, "the key poses of element " + std::to_string(e.info.index) +
                   " are left out: " + keys.error().ToString());
@@ -904,7 +910,7 @@ void EafBuilder::AddPoseTier(TrackModel& t, const AttrModel& a) {
       if (!seen_ms.insert(*ms).second) ++collisions;
       Annotation ann;
       ann.id = NewAnnotationId();
-      ann.value = PoseJson(skeleton, key);
+      ann.value = PoseJson(skeleton, key, element_id);
       ann.slot1 = NewSlot(*ms);
       ann.slot2 = NewSlot(*ms + 1);
       ann.sort_ms = *ms;
