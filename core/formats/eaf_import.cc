@@ -8,6 +8,8 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <pugixml.hpp>
+#include <queue>
+#include <set>
 #include <string_view>
 #include <unordered_map>
 #include <unordered_set>
@@ -23,6 +25,12 @@ using anvil_internal::Quoted;
 using anvil_internal::Warnings;
 
 constexpr size_t kNone = std::numeric_limits<size_t>::max();
+
+struct PairHash {
+  size_t operator()(const std::pair<int64_t, int64_t>& p) const {
+    return std::hash<int64_t>()(p.first) * 31 + std::hash<int64_t>()(p.second);
+  }
+};
 
 bool StartsWith(std::string_view s, std::string_view prefix) {
   return s.size() >= prefix.size() && s.substr(0, prefix.size()) == prefix;
@@ -164,6 +172,7 @@ class Importer {
   bool ClassifyPoseTier(const EafTier& tier);
   void ClassifyTrack(const EafTier& tier);
   std::string ValueAttributeName(const std::string& track) const;
+  std::string MembersAttributeName(const Track& set) const;
   std::string TextValueType(const EafTier& tier);
   void BuildTracks();
   void Build(Track& track);
@@ -178,7 +187,10 @@ class Importer {
   void ReadCrossLinks();
   void NameReciprocalPartners();
   void AddGroupMembers();
-  std::optional<KeyPose> ReadPose(const EafTier& tier, const EafAnnotation& a);
+  // The key pose of a pose annotation, and in *element the "element" it
+  // names ("" when none).
+  std::optional<KeyPose> ReadPose(const EafTier& tier, const EafAnnotation& a,
+                                  std::string* element);
   std::string AnnotationXml() const;
   std::string SpecXml() const;
 
@@ -215,6 +227,7 @@ class Importer {
   struct SetIndices {
     std::unordered_set<int64_t> used;  // the set's element indices
     int64_t next = 0;                  // one past the largest
+    int64_t lowest_free = 0;           // no index below it is free
   };
   std::unordered_map<size_t, SetIndices> set_indices_;  // by set track
   // For each group link, the annotations and groups that cross links join
@@ -264,7 +277,7 @@ bool Importer::ClassifyAttributeTier(const EafTier& tier) {
 }
 
 bool Importer::ClassifyPoseTier(const EafTier& tier) {
-  if (!tier.parent.empty()) return false;
+  if (!tier.parent.empty() || parents_.count(tier.id) != 0) return false;
   for (size_t dot = tier.id.rfind('.'); dot != std::string::npos && dot > 0;
        dot = tier.id.rfind('.', dot - 1)) {
     const std::string track = tier.id.substr(0, dot);
@@ -356,6 +369,16 @@ std::string Importer::ValueAttributeName(const std::string& track) const {
   return name;
 }
 
+// "members", or "members_2", ... when it is taken on the set.
+std::string Importer::MembersAttributeName(const Track& set) const {
+  std::string name = "members";
+  for (int n = 2; name == set.value_attribute || link_set_names_.count(set.name + "." + name) != 0;
+       ++n) {
+    name = "members_" + std::to_string(n);
+  }
+  return name;
+}
+
 void Importer::Classify() {
   for (const EafTier& tier : eaf_.tiers) {
     if (tier.id.empty()) {
@@ -429,61 +452,85 @@ void Importer::BuildSpan(Track& track, const Track& ref) {
   }
 }
 
-// The elements of a track by start time, to find those that hold a time or
-// an interval (a subdivision's elements are not sorted by start).
-class TimeIndex {
+// Which elements of a track hold an interval, for queries in order of
+// their start: a sweep that keeps the elements that started and have not
+// ended yet, latest start first. Each element enters and leaves once, so n
+// queries over n elements cost O(n log n) plus the held elements looked at.
+class Holders {
  public:
-  explicit TimeIndex(const std::vector<Element>& elements) : elements_(elements) {
-    order_.resize(elements.size());
-    for (size_t i = 0; i < order_.size(); ++i) order_[i] = i;
-    std::stable_sort(order_.begin(), order_.end(), [&](size_t a, size_t b) {
+  explicit Holders(const std::vector<Element>& elements) : elements_(elements) {
+    by_start_.resize(elements.size());
+    for (size_t i = 0; i < by_start_.size(); ++i) by_start_[i] = i;
+    std::stable_sort(by_start_.begin(), by_start_.end(), [&](size_t a, size_t b) {
       return elements[a].start_ms < elements[b].start_ms;
     });
-    max_end_.resize(order_.size());
-    for (size_t k = 0; k < order_.size(); ++k) {
-      const int64_t end = elements[order_[k]].end_ms;
-      max_end_[k] = k == 0 ? end : std::max(max_end_[k - 1], end);
-    }
   }
-  // The positions of the elements with start <= start_ms and end_ms <= end,
-  // latest start first. Searching backwards stops where no earlier element
-  // reaches end_ms.
-  std::vector<size_t> Holders(int64_t start_ms, int64_t end_ms) const {
+  // Up to `count` elements with start <= start_ms and end_ms <= end, latest
+  // start first. `start_ms` must not decrease from call to call.
+  std::vector<size_t> Find(int64_t start_ms, int64_t end_ms, size_t count) {
+    for (; next_ < by_start_.size() && elements_[by_start_[next_]].start_ms <= start_ms; ++next_) {
+      const Element& e = elements_[by_start_[next_]];
+      active_.emplace(e.start_ms, by_start_[next_]);
+      ends_.emplace(e.end_ms, by_start_[next_]);
+    }
+    // Ended before this query starts: no later query can use them.
+    while (!ends_.empty() && ends_.top().first < start_ms) {
+      const size_t p = ends_.top().second;
+      active_.erase({elements_[p].start_ms, p});
+      ends_.pop();
+    }
     std::vector<size_t> out;
-    auto it = std::upper_bound(order_.begin(), order_.end(), start_ms,
-                               [&](int64_t t, size_t e) { return t < elements_[e].start_ms; });
-    for (size_t k = static_cast<size_t>(it - order_.begin()); k-- > 0;) {
-      if (max_end_[k] < end_ms) break;
-      if (end_ms <= elements_[order_[k]].end_ms) out.push_back(order_[k]);
+    for (auto it = active_.begin(); it != active_.end() && out.size() < count; ++it) {
+      if (end_ms <= elements_[it->second].end_ms) out.push_back(it->second);
     }
     return out;
   }
 
  private:
+  using Entry = std::pair<int64_t, size_t>;  // (time, position)
   const std::vector<Element>& elements_;
-  std::vector<size_t> order_;     // positions by start
-  std::vector<int64_t> max_end_;  // the largest end among order_[0..k]
+  std::vector<size_t> by_start_;
+  size_t next_ = 0;
+  std::set<Entry, std::greater<>> active_;  // (start, position), latest first
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<>> ends_;  // earliest end on top
 };
 
 void Importer::BuildReferring(Track& track, size_t ref_index) {
   const Track& ref = tracks_[ref_index];
-  const TimeIndex index(ref.elements);
-  const bool singleton = track.kind == Kind::kSingleton;
-  for (const EafAnnotation& a : track.tier->annotations) {
-    size_t parent = kNone;
+  const std::vector<EafAnnotation>& annotations = track.tier->annotations;
+  // An aligned annotation's parent is the element of `ref` that holds its
+  // interval, the latest to start; a singleton's has its very interval.
+  // Found in one sweep, in order of start.
+  std::vector<size_t> parents(annotations.size(), kNone);
+  std::unordered_map<std::pair<int64_t, int64_t>, size_t, PairHash> exact;  // latest, by interval
+  std::vector<size_t> aligned;
+  for (size_t i = 0; i < annotations.size(); ++i) {
+    if (annotations[i].alignable) aligned.push_back(i);
+  }
+  if (track.kind == Kind::kSingleton) {
+    for (size_t p = 0; p < ref.elements.size(); ++p) {
+      exact[{ref.elements[p].start_ms, ref.elements[p].end_ms}] = p;
+    }
+    for (size_t i : aligned) {
+      auto it = exact.find({annotations[i].start_ms, annotations[i].end_ms});
+      if (it != exact.end()) parents[i] = it->second;
+    }
+  } else {
+    std::stable_sort(aligned.begin(), aligned.end(), [&](size_t x, size_t y) {
+      return annotations[x].start_ms < annotations[y].start_ms;
+    });
+    Holders holders(ref.elements);
+    for (size_t i : aligned) {
+      const std::vector<size_t> p = holders.Find(annotations[i].start_ms, annotations[i].end_ms, 1);
+      if (!p.empty()) parents[i] = p.front();
+    }
+  }
+  for (size_t i = 0; i < annotations.size(); ++i) {
+    const EafAnnotation& a = annotations[i];
+    size_t parent = parents[i];
     if (!a.alignable) {
       auto it = places_.find(a.ref);
       if (it != places_.end() && it->second.track == ref_index) parent = it->second.element;
-    } else {
-      // The element of `ref` that holds the annotation's interval (for a
-      // singleton: that has its interval), the latest to start.
-      for (size_t p : index.Holders(a.start_ms, a.end_ms)) {
-        const Element& e = ref.elements[p];
-        if (!singleton || (e.start_ms == a.start_ms && e.end_ms == a.end_ms)) {
-          parent = p;
-          break;
-        }
-      }
     }
     if (parent == kNone) {
       Warn(track.name,
@@ -578,7 +625,8 @@ void Importer::ApplyAttributeTiers() {
   }
 }
 
-std::optional<KeyPose> Importer::ReadPose(const EafTier& tier, const EafAnnotation& a) {
+std::optional<KeyPose> Importer::ReadPose(const EafTier& tier, const EafAnnotation& a,
+                                          std::string* element) {
   const Skeleton& skeleton = *options_.skeleton;
   auto bad = [&](const std::string& why) {
     Warn(tier.id, Where(a) + " on " + Where(tier) + ": " + why + "; the key pose is left out");
@@ -593,6 +641,11 @@ std::optional<KeyPose> Importer::ReadPose(const EafTier& tier, const EafAnnotati
     return bad("\"t\" is not a finite number");
   }
   key.time_s = t->get<double>();
+  element->clear();
+  if (auto e = j.find("element"); e != j.end()) {
+    if (!e->is_string()) return bad("\"element\" is not an annotation id");
+    *element = e->get<std::string>();
+  }
   if (auto f = j.find("frame"); f != j.end()) {
     if (!f->is_number_integer()) return bad("\"frame\" is not an integer");
     key.frame = f->get<int64_t>();
@@ -643,9 +696,34 @@ void Importer::ApplyPoseTiers() {
       const EafAnnotation* annotation;
     };
     std::vector<Key> keys;
+    auto insert = [&](Element& e, const Key& k) {
+      KeyPoseTrack& poses = e.poses[d.attribute];
+      const size_t before = poses.size();
+      const EafAnnotation& a = *k.annotation;
+      if (Result<size_t> in = poses.Insert(*options_.skeleton, k.pose); !in) {
+        Warn(d.tier->id, Where(a) + " on " + Where(*d.tier) + ": " + in.error().message +
+                             "; the key pose is left out");
+      } else if (poses.size() == before) {
+        Warn(d.tier->id, Where(a) + " on " + Where(*d.tier) +
+                             ": another key pose of the same element has the same time " +
+                             FormatDouble(k.pose.time_s) + " s; this one replaces it");
+      }
+    };
     for (const EafAnnotation& a : d.tier->annotations) {
-      std::optional<KeyPose> key = ReadPose(*d.tier, a);
+      std::string element;
+      std::optional<KeyPose> key = ReadPose(*d.tier, a, &element);
       if (!key) continue;
+      // The writer names the element; its time alone cannot tell two
+      // touching elements apart.
+      if (auto it = places_.find(element); !element.empty() && it != places_.end()) {
+        if (it->second.track == t) {
+          insert(track.elements[it->second.element], Key{0, std::move(*key), &a});
+          continue;
+        }
+        Warn(d.tier->id, Where(a) + " on " + Where(*d.tier) + ": its \"element\" " +
+                             Quoted(element) + " is not on " + Quoted(track.name) +
+                             "; placed by its time");
+      }
       const double ms = std::round(key->time_s * 1000.0);
       if (!(ms >= 0.0 && ms <= 9.0e15)) {
         Warn(d.tier->id, Where(a) + " on " + Where(*d.tier) + ": its time " +
@@ -656,42 +734,26 @@ void Importer::ApplyPoseTiers() {
     }
     std::stable_sort(keys.begin(), keys.end(),
                      [](const Key& a, const Key& b) { return a.ms < b.ms; });
-    // Each key goes to the element that holds its time. Where one element
-    // ends and the next starts, a lone key belongs to the one that starts
-    // (a key at an element's start is its first), and keys of the same
-    // millisecond go one to each, in time order, as the writer lists them
-    // (the end of one element, then the start of the next).
-    const TimeIndex index(track.elements);
+    // A key without "element" (not written by us) goes to the element that
+    // holds its time, the latest to start: where one element ends and the
+    // next starts, the one that starts (a key at an element's start is its
+    // first). Keys of one millisecond go one to each of the latest holders,
+    // in time order, as the writer lists them (the end of one element, then
+    // the start of the next).
+    Holders holders(track.elements);
     for (size_t g = 0; g < keys.size();) {
       size_t end = g;
       while (end < keys.size() && keys[end].ms == keys[g].ms) ++end;
-      std::vector<size_t> holders = index.Holders(keys[g].ms, keys[g].ms);
-      std::reverse(holders.begin(), holders.end());  // earliest start first
-      if (end - g == 1 && holders.size() > 1) {
-        // The first that does not end here, else the last.
-        auto open = std::find_if(holders.begin(), holders.end(),
-                                 [&](size_t p) { return track.elements[p].end_ms > keys[g].ms; });
-        holders = {open != holders.end() ? *open : holders.back()};
-      }
+      std::vector<size_t> found = holders.Find(keys[g].ms, keys[g].ms, end - g);
+      std::reverse(found.begin(), found.end());  // in time order
       for (size_t k = g; k < end; ++k) {
-        const EafAnnotation& a = *keys[k].annotation;
-        if (holders.empty()) {
-          Warn(d.tier->id, Where(a) + " on " + Where(*d.tier) + ": no element of " +
-                               Quoted(track.name) + " holds its time " +
+        if (found.empty()) {
+          Warn(d.tier->id, Where(*keys[k].annotation) + " on " + Where(*d.tier) +
+                               ": no element of " + Quoted(track.name) + " holds its time " +
                                FormatDouble(keys[k].pose.time_s) + " s; the key pose is left out");
           continue;
         }
-        KeyPoseTrack& poses =
-            track.elements[holders[std::min(k - g, holders.size() - 1)]].poses[d.attribute];
-        const size_t before = poses.size();
-        if (Result<size_t> in = poses.Insert(*options_.skeleton, keys[k].pose); !in) {
-          Warn(d.tier->id, Where(a) + " on " + Where(*d.tier) + ": " + in.error().message +
-                               "; the key pose is left out");
-        } else if (poses.size() == before) {
-          Warn(d.tier->id, Where(a) + " on " + Where(*d.tier) + ": another key pose of the same " +
-                               "element has the same time " + FormatDouble(keys[k].pose.time_s) +
-                               " s; this one replaces it");
-        }
+        insert(track.elements[found[std::min(k - g, found.size() - 1)]], keys[k]);
       }
       g = end;
     }
@@ -745,6 +807,11 @@ void Importer::ReadGroupLinks() {
       e.value = link.value;
       const std::optional<int64_t> index = SetIndex(link.name, set_name);
       e.index = index && indices.used.count(*index) == 0 ? *index : indices.next;
+      if (e.index > std::numeric_limits<int32_t>::max()) {
+        // Past ANVIL's largest index: the lowest one still free.
+        while (indices.used.count(indices.lowest_free) != 0) ++indices.lowest_free;
+        e.index = indices.lowest_free;
+      }
       indices.used.insert(e.index);
       indices.next = std::max(indices.next, e.index + 1);
       places_[link.id] = Place{s, set.elements.size()};
@@ -779,8 +846,8 @@ size_t Importer::AddSet(const std::string& name) {
   if (spec != nullptr) {
     set.value_attribute = FirstAttribute(spec, IsTextType);
   } else {
-    set.value_attribute = "value";
-    set.Declare("value", "String");
+    set.value_attribute = ValueAttributeName(name);
+    set.Declare(set.value_attribute, "String");
   }
   return AddTrack(std::move(set));
 }
@@ -864,7 +931,7 @@ void Importer::AddGroupMembers() {
   for (const Group& g : groups_) {
     Track& set = tracks_[g.set_track];
     const std::string attribute =
-        options_.spec != nullptr ? FirstAttribute(set.spec, IsLinkType) : "members";
+        options_.spec != nullptr ? FirstAttribute(set.spec, IsLinkType) : MembersAttributeName(set);
     const std::unordered_set<std::string>& crossed = crossed_[g.link->id];
     for (const std::string& r : g.link->refs) {
       if (crossed.count(r) != 0) continue;

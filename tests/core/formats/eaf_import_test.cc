@@ -796,6 +796,7 @@ TEST(EafImport, KeyPosesOnSharedBoundariesComeBackToTheirElements) {
   ASSERT_TRUE(doc.AddElement("g", 0, 1.0, 2.0));
   ASSERT_TRUE(doc.AddElement("g", 1, 2.0, 3.0));
   ASSERT_TRUE(doc.AddElement("g", 2, 3.0, 4.0));
+  ASSERT_TRUE(doc.AddElement("g", 3, 4.0, 5.0));
   const int elbow = *skeleton.FindJoint("l_elbow");
   auto key = [&](double t, double angle) {
     KeyPose k;
@@ -812,10 +813,13 @@ TEST(EafImport, KeyPosesOnSharedBoundariesComeBackToTheirElements) {
     return t;
   };
   // Element 0 ends where 1 starts, with no key there; 1 ends at 3.0 with a
-  // key, and 2 starts at 3.0 with a key too.
+  // key, and 2 starts at 3.0 with a key too; 2 ends at 4.0 with a key, where
+  // 3 starts without one.
   ASSERT_TRUE(doc.WriteKeyPoses(skeleton, "g", 0, track({key(1.0, 0.1), key(1.5, 0.2)})));
   ASSERT_TRUE(doc.WriteKeyPoses(skeleton, "g", 1, track({key(2.0, 0.3), key(3.0, 0.4)})));
-  ASSERT_TRUE(doc.WriteKeyPoses(skeleton, "g", 2, track({key(3.0, 0.5), key(3.5, 0.6)})));
+  ASSERT_TRUE(
+      doc.WriteKeyPoses(skeleton, "g", 2, track({key(3.0, 0.5), key(3.5, 0.6), key(4.0, 0.7)})));
+  ASSERT_TRUE(doc.WriteKeyPoses(skeleton, "g", 3, track({key(4.5, 0.8)})));
   Result<AnvilSpec> spec = AnvilSpec::Parse(R"(<annotation-spec><body>
     <track-spec name="g" type="primary"><attribute name="pose" valuetype="TimestampedPose"/></track-spec>
   </body></annotation-spec>)",
@@ -828,8 +832,41 @@ TEST(EafImport, KeyPosesOnSharedBoundariesComeBackToTheirElements) {
     EXPECT_TRUE(rt.imported->warnings.empty()) << Joined(rt.imported->warnings);
     size_t compared = 0;
     ExpectSameKeyPoses(doc, rt.imported->annotation, skeleton, "g", "pose", &compared);
-    EXPECT_EQ(compared, 6u);
+    EXPECT_EQ(compared, 8u);
   }
+  // The key at 4.0 s is element 2's only because the writer's JSON names
+  // the element. Without "element", time alone gives it to element 3, the
+  // one that starts there.
+  RoundTrip rt = ExportAndImport(doc, &*spec, &*spec, skeleton);
+  ASSERT_TRUE(rt.imported);
+  std::string text = rt.eaf_text;
+  for (size_t at = text.find(",&quot;element&quot;:"); at != std::string::npos;
+       at = text.find(",&quot;element&quot;:")) {
+    const size_t end = text.find("&quot;", text.find("&quot;", at + 21) + 6);
+    text.erase(at, end + 6 - at);
+  }
+  for (size_t at = text.find(",\"element\":"); at != std::string::npos;
+       at = text.find(",\"element\":")) {
+    text.erase(at, text.find('"', at + 12) + 1 - at);
+  }
+  ASSERT_EQ(text.find("element"), std::string::npos);
+  const EafDocument stripped = Read(text);
+  EafImportOptions options;
+  options.spec = &*spec;
+  options.skeleton = &skeleton;
+  Result<EafImport> by_time = ImportEaf(stripped, options);
+  ASSERT_TRUE(by_time) << by_time.error().ToString();
+  Result<KeyPoseTrack> two = by_time->annotation.ReadKeyPoses(skeleton, "g", 2, "pose");
+  Result<KeyPoseTrack> three = by_time->annotation.ReadKeyPoses(skeleton, "g", 3, "pose");
+  ASSERT_TRUE(two && three);
+  EXPECT_EQ(two->size(), 2u);
+  ASSERT_EQ(three->size(), 2u);
+  EXPECT_EQ(three->keys()[0].time_s, 4.0);
+  // The keys of 3.0 s still go one to each of elements 1 and 2.
+  Result<KeyPoseTrack> one = by_time->annotation.ReadKeyPoses(skeleton, "g", 1, "pose");
+  ASSERT_TRUE(one);
+  EXPECT_EQ(one->keys().back().time_s, 3.0);
+  EXPECT_EQ(two->keys().front().time_s, 3.0);
 }
 
 TEST(EafImport, SameTimeKeyPosesOfOneElementSaySoAndTheLastStays) {
@@ -904,15 +941,15 @@ TEST(EafImport, SingletonsNamedLikeAttributesStayTracks) {
 
   // An ELAN-made document: no linguistic type says "singleton", but tier
   // "w.x.y" depends on "w.x", so "w.x" is a track and "y" its attribute.
-  const EafDocument eaf = Read(Eaf(
-      "  <TIER TIER_ID=\"w\" LINGUISTIC_TYPE_REF=\"free\">" + Aligned("a1", "ts1", "ts2", "x") +
-          "</TIER>\n  <TIER TIER_ID=\"w.x\" LINGUISTIC_TYPE_REF=\"assoc\" PARENT_REF=\"w\">"
-          "<ANNOTATION><REF_ANNOTATION ANNOTATION_ID=\"r1\" ANNOTATION_REF=\"a1\">"
-          "<ANNOTATION_VALUE>rx</ANNOTATION_VALUE></REF_ANNOTATION></ANNOTATION></TIER>\n"
-          "  <TIER TIER_ID=\"w.x.y\" LINGUISTIC_TYPE_REF=\"assoc\" PARENT_REF=\"w.x\">"
-          "<ANNOTATION><REF_ANNOTATION ANNOTATION_ID=\"r2\" ANNOTATION_REF=\"r1\">"
-          "<ANNOTATION_VALUE>ry</ANNOTATION_VALUE></REF_ANNOTATION></ANNOTATION></TIER>",
-      kSlots));
+  const EafDocument eaf = Read(
+      Eaf("  <TIER TIER_ID=\"w\" LINGUISTIC_TYPE_REF=\"free\">" + Aligned("a1", "ts1", "ts2", "x") +
+              "</TIER>\n  <TIER TIER_ID=\"w.x\" LINGUISTIC_TYPE_REF=\"assoc\" PARENT_REF=\"w\">"
+              "<ANNOTATION><REF_ANNOTATION ANNOTATION_ID=\"r1\" ANNOTATION_REF=\"a1\">"
+              "<ANNOTATION_VALUE>rx</ANNOTATION_VALUE></REF_ANNOTATION></ANNOTATION></TIER>\n"
+              "  <TIER TIER_ID=\"w.x.y\" LINGUISTIC_TYPE_REF=\"assoc\" PARENT_REF=\"w.x\">"
+              "<ANNOTATION><REF_ANNOTATION ANNOTATION_ID=\"r2\" ANNOTATION_REF=\"r1\">"
+              "<ANNOTATION_VALUE>ry</ANNOTATION_VALUE></REF_ANNOTATION></ANNOTATION></TIER>",
+          kSlots));
   Result<EafImport> elan = ImportEaf(eaf, EafImportOptions{});
   ASSERT_TRUE(elan) << elan.error().ToString();
   EXPECT_TRUE(elan->warnings.empty()) << Joined(elan->warnings);
@@ -973,6 +1010,127 @@ TEST(EafImport, MediaUrlsArePercentDecoded) {
   Result<EafImport> imported = ImportEaf(eaf, EafImportOptions{});
   ASSERT_TRUE(imported) << imported.error().ToString();
   EXPECT_EQ(imported->annotation.master_video_src(), "My Video.mp4");
+}
+
+// Group links: indices from REF_LINK_NAME within ANVIL's int range, link
+// sets of one name merged into one set, and the invented names giving way.
+TEST(EafImport, SetElementsKeepIndicesInRangeAndLinkSetsOfOneNameMerge) {
+  const std::string links = R"(
+  <REF_LINK_SET LINK_SET_ID="rls1" LINK_SET_NAME="S">
+    <GROUP_REF_LINK REF_LINK_ID="g1" REF_LINK_NAME="S[2147483647]" REFS="a1">one</GROUP_REF_LINK>
+    <GROUP_REF_LINK REF_LINK_ID="g2" REF_LINK_NAME="S[0]" REFS="a1">two</GROUP_REF_LINK>
+  </REF_LINK_SET>
+  <REF_LINK_SET LINK_SET_ID="rls2" LINK_SET_NAME="S">
+    <GROUP_REF_LINK REF_LINK_ID="g3" REF_LINK_NAME="S[0]" REFS="a1">three</GROUP_REF_LINK>
+    <GROUP_REF_LINK REF_LINK_ID="g4" REF_LINK_NAME="S[9223372036854775807]" REFS="a1">four</GROUP_REF_LINK>
+  </REF_LINK_SET>
+  <REF_LINK_SET LINK_SET_ID="rls3" LINK_SET_NAME="S.value">
+    <CROSS_REF_LINK REF_LINK_ID="c1" REF1="g2" REF2="a1"/>
+  </REF_LINK_SET>)";
+  const EafDocument eaf = Read(Eaf("  <TIER TIER_ID=\"w\" LINGUISTIC_TYPE_REF=\"free\">" +
+                                       Aligned("a1", "ts1", "ts2", "x") + "</TIER>",
+                                   kSlots, links));
+  Result<EafImport> imported = ImportEaf(eaf, EafImportOptions{});
+  ASSERT_TRUE(imported) << imported.error().ToString();
+  EXPECT_TRUE(imported->warnings.empty()) << Joined(imported->warnings);
+  ASSERT_EQ(imported->annotation.Tracks().size(), 2u);
+  const std::vector<ElementValue> s = Elements(imported->annotation, "S");
+  ASSERT_EQ(s.size(), 4u);
+  std::map<std::string, int64_t> index_of;
+  for (const ElementValue& e : s) index_of[e.attributes.at("value_2").first] = e.index;
+  // "three" repeats S[0] and "four" is past 2^31 - 1: they take the lowest
+  // free indices, since the next after the largest is past it too.
+  EXPECT_EQ(index_of, (std::map<std::string, int64_t>{
+                          {"one", 2147483647}, {"two", 0}, {"three", 1}, {"four", 2}}));
+  // "S.value" names a link attribute of the set, so the text is value_2;
+  // g2's REF a1 is that cross link, not a member.
+  for (const ElementValue& e : s) {
+    const std::string& text = e.attributes.at("value_2").first;
+    if (text == "two") {
+      EXPECT_EQ(e.attributes.at("value").second,
+                (std::vector<std::pair<std::string, int64_t>>{{"w", 0}}));
+      EXPECT_EQ(e.attributes.count("members"), 0u);
+    } else {
+      EXPECT_EQ(e.attributes.at("members").second,
+                (std::vector<std::pair<std::string, int64_t>>{{"w", 0}}));
+    }
+  }
+  const AnvilTrackSpec* set = imported->spec->FindTrack("S");
+  ASSERT_NE(set, nullptr);
+  EXPECT_EQ(set->FindAttribute("value")->valuetype, "MultiLink");
+  EXPECT_EQ(set->FindAttribute("value_2")->valuetype, "String");
+}
+
+// A cross link that the spec does not declare is left out, but its REFS
+// still do not become members of the group it joins.
+TEST(EafImport, CrossLinksTheSpecRejectsStillAreNotMembers) {
+  const std::string links = R"(
+  <REF_LINK_SET LINK_SET_ID="rls1" LINK_SET_NAME="S">
+    <GROUP_REF_LINK REF_LINK_ID="g1" REF_LINK_NAME="S[0]" REFS="a1 a2">one</GROUP_REF_LINK>
+  </REF_LINK_SET>
+  <REF_LINK_SET LINK_SET_ID="rls2" LINK_SET_NAME="w.x">
+    <CROSS_REF_LINK REF_LINK_ID="c1" REF1="a1" REF2="g1"/>
+  </REF_LINK_SET>)";
+  const EafDocument eaf =
+      Read(Eaf("  <TIER TIER_ID=\"w\" LINGUISTIC_TYPE_REF=\"free\">" +
+                   Aligned("a1", "ts1", "ts3", "x") + Aligned("a2", "ts4", "ts2", "y") + "</TIER>",
+               kSlots, links));
+  Result<AnvilSpec> spec = AnvilSpec::Parse(R"(<annotation-spec><body>
+    <track-spec name="w" type="primary"><attribute name="v"/></track-spec>
+    <set-spec name="S"><attribute name="n"/><attribute name="m" valuetype="MultiLink"/></set-spec>
+  </body></annotation-spec>)",
+                                            "spec.xml");
+  ASSERT_TRUE(spec) << spec.error().ToString();
+  EafImportOptions options;
+  options.spec = &*spec;
+  Result<EafImport> imported = ImportEaf(eaf, options);
+  ASSERT_TRUE(imported) << imported.error().ToString();
+  ASSERT_EQ(imported->warnings.size(), 1u) << Joined(imported->warnings);
+  EXPECT_THAT(imported->warnings[0], HasSubstr("reference link \"c1\" in \"w.x\": the spec "
+                                               "declares no link attribute \"x\" of \"w\""));
+  const std::vector<ElementValue> s = Elements(imported->annotation, "S");
+  ASSERT_EQ(s.size(), 1u);
+  EXPECT_EQ(s[0].attributes.at("n").first, "one");
+  EXPECT_EQ(s[0].attributes.at("m").second,
+            (std::vector<std::pair<std::string, int64_t>>{{"w", 1}}));  // a2 only
+}
+
+// A subdivision of a subdivision finds its parent among elements that are
+// not in start order (a subdivision's are grouped by their parent).
+TEST(EafImport, NestedSubdivisionsFindTheInnermostParent) {
+  const std::string slots = R"(
+    <TIME_SLOT TIME_SLOT_ID="t0" TIME_VALUE="0"/><TIME_SLOT TIME_SLOT_ID="t10" TIME_VALUE="10000"/>
+    <TIME_SLOT TIME_SLOT_ID="t5" TIME_VALUE="5000"/><TIME_SLOT TIME_SLOT_ID="t2" TIME_VALUE="2000"/>
+    <TIME_SLOT TIME_SLOT_ID="t3" TIME_VALUE="3000"/><TIME_SLOT TIME_SLOT_ID="t25" TIME_VALUE="2500"/>
+    <TIME_SLOT TIME_SLOT_ID="t22" TIME_VALUE="2250"/>)";
+  const std::string tiers =
+      "  <TIER TIER_ID=\"p\" LINGUISTIC_TYPE_REF=\"free\">" + Aligned("p1", "t0", "t10", "long") +
+      Aligned("p2", "t2", "t3", "short") +
+      "</TIER>\n  <TIER TIER_ID=\"q\" LINGUISTIC_TYPE_REF=\"tsub\" PARENT_REF=\"p\">" +
+      Aligned("q1", "t0", "t5", "q1") + Aligned("q2", "t5", "t10", "q2") +
+      Aligned("q3", "t2", "t25", "q3") + Aligned("q4", "t25", "t3", "q4") +
+      "</TIER>\n  <TIER TIER_ID=\"r\" LINGUISTIC_TYPE_REF=\"tsub\" PARENT_REF=\"q\">" +
+      Aligned("r1", "t2", "t22", "r1") + Aligned("r2", "t22", "t25", "r2") + "</TIER>";
+  const EafDocument eaf = Read(Eaf(
+      tiers, slots,
+      R"(<LINGUISTIC_TYPE LINGUISTIC_TYPE_ID="tsub" CONSTRAINTS="Time_Subdivision" TIME_ALIGNABLE="true"/>)"));
+  Result<EafImport> imported = ImportEaf(eaf, EafImportOptions{});
+  ASSERT_TRUE(imported) << imported.error().ToString();
+  EXPECT_TRUE(imported->warnings.empty()) << Joined(imported->warnings);
+  // q's elements by parent: q1, q2 under "long" (0); q3, q4 under "short" (1).
+  const std::vector<ElementValue> q = Elements(imported->annotation, "q");
+  ASSERT_EQ(q.size(), 4u);
+  std::map<std::string, int64_t> q_index, q_group;
+  for (const ElementValue& e : q) {
+    q_index[e.attributes.at("value").first] = e.index;
+    q_group[e.attributes.at("value").first] = *e.group_ref;
+  }
+  EXPECT_EQ(q_group, (std::map<std::string, int64_t>{{"q1", 0}, {"q2", 0}, {"q3", 1}, {"q4", 1}}));
+  // r1 and r2 lie in q1 (0 .. 5 s) and in q3 (2 .. 2.5 s): q3, the latest to
+  // start, is their parent.
+  for (const ElementValue& e : Elements(imported->annotation, "r")) {
+    EXPECT_EQ(e.group_ref, q_index.at("q3")) << e;
+  }
 }
 
 }  // namespace
