@@ -106,6 +106,16 @@ struct Element {
   }
 };
 
+// The element of annotation `a`: its times and value.
+Element ElementOf(const EafAnnotation& a) {
+  Element e;
+  e.start_ms = a.start_ms;
+  e.end_ms = a.end_ms;
+  e.annotation = &a;
+  e.value = a.value;
+  return e;
+}
+
 // An inferred spec's attribute.
 struct AttributeDecl {
   std::string name, valuetype;
@@ -441,11 +451,7 @@ void Importer::BuildSpan(Track& track, const Track& ref) {
                            " ms to " + std::to_string(a.end_ms) + " ms; the span is left out");
       continue;
     }
-    Element e;
-    e.start_ms = a.start_ms;
-    e.end_ms = a.end_ms;
-    e.annotation = &a;
-    e.value = a.value;
+    Element e = ElementOf(a);
     e.first = first;
     e.last = last;
     track.elements.push_back(std::move(e));
@@ -538,11 +544,7 @@ void Importer::BuildReferring(Track& track, size_t ref_index) {
                (a.alignable ? " holds its interval" : " is the one it refers to") + "; left out");
       continue;
     }
-    Element e;
-    e.start_ms = a.start_ms;
-    e.end_ms = a.end_ms;
-    e.annotation = &a;
-    e.value = a.value;
+    Element e = ElementOf(a);
     e.ref = parent;
     track.elements.push_back(std::move(e));
   }
@@ -553,12 +555,7 @@ void Importer::Build(Track& track) {
     case Kind::kPrimary:
     case Kind::kPoint:
       for (const EafAnnotation& a : track.tier->annotations) {
-        Element e;
-        e.start_ms = a.start_ms;
-        e.end_ms = a.end_ms;
-        e.annotation = &a;
-        e.value = a.value;
-        track.elements.push_back(std::move(e));
+        track.elements.push_back(ElementOf(a));
       }
       break;
     case Kind::kSpan:

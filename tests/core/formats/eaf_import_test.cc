@@ -317,13 +317,14 @@ void ExpectFixedPoint(const AnvilAnnotation& doc, const AnvilSpec* spec,
   ExpectSameCanonical(Canonical(rt.eaf), Canonical(*eaf2));
 }
 
-struct Synth {
+// An annotation and its spec, as fixtures load them.
+struct Fixture {
   std::optional<AnvilAnnotation> doc;
   std::optional<AnvilSpec> spec;
 };
 
-Synth LoadSynth() {
-  Synth s;
+Fixture LoadSynth() {
+  Fixture s;
   Result<AnvilAnnotation> doc = AnvilAnnotation::Parse(testing::kSynthAnnotation, "synth.anvil");
   EXPECT_TRUE(doc) << doc.error().ToString();
   Result<AnvilSpec> spec = AnvilSpec::Parse(testing::kSynthSpec, "synth-spec.xml");
@@ -334,19 +335,19 @@ Synth LoadSynth() {
 }
 
 TEST(EafImport, SynthExportImportExportIsAFixedPointWithTheSpec) {
-  Synth s = LoadSynth();
+  Fixture s = LoadSynth();
   ASSERT_TRUE(s.doc && s.spec);
   ExpectFixedPoint(*s.doc, &*s.spec, &*s.spec);
 }
 
 TEST(EafImport, SynthExportImportExportIsAFixedPointWithAnInferredSpec) {
-  Synth s = LoadSynth();
+  Fixture s = LoadSynth();
   ASSERT_TRUE(s.doc && s.spec);
   ExpectFixedPoint(*s.doc, &*s.spec, nullptr);
 }
 
 TEST(EafImport, SynthTrackTypesAndReferencesComeBackWithTheSpec) {
-  Synth s = LoadSynth();
+  Fixture s = LoadSynth();
   ASSERT_TRUE(s.doc && s.spec);
   const Skeleton skeleton = DefaultHumanoid();
   RoundTrip rt = ExportAndImport(*s.doc, &*s.spec, &*s.spec, skeleton);
@@ -416,15 +417,27 @@ TEST(EafImport, SynthTrackTypesAndReferencesComeBackWithTheSpec) {
 // ---------------------------------------------------------------------------
 // Real files.
 
+// ANVIL's twoPeople.anvil and its mySpec.xml (callers check they exist).
+Fixture LoadTwoPeople() {
+  Fixture tp;
+  Result<AnvilAnnotation> doc =
+      AnvilAnnotation::Load(testing::SharedDataPath("anvil/anvil-examples/twoPeople.anvil"));
+  EXPECT_TRUE(doc) << doc.error().ToString();
+  Result<AnvilSpec> spec =
+      AnvilSpec::Load(testing::SharedDataPath("anvil/anvil-examples/mySpec.xml"));
+  EXPECT_TRUE(spec) << spec.error().ToString();
+  if (doc) tp.doc.emplace(std::move(*doc));
+  if (spec) tp.spec.emplace(std::move(*spec));
+  return tp;
+}
+
 TEST(EafImportConformance, TwoPeopleComesBackWithMySpec) {
   PB_REQUIRE_SHARED_DATA("anvil/anvil-examples/twoPeople.anvil");
   PB_REQUIRE_SHARED_DATA("anvil/anvil-examples/mySpec.xml");
-  Result<AnvilAnnotation> doc =
-      AnvilAnnotation::Load(testing::SharedDataPath("anvil/anvil-examples/twoPeople.anvil"));
-  ASSERT_TRUE(doc) << doc.error().ToString();
-  Result<AnvilSpec> spec =
-      AnvilSpec::Load(testing::SharedDataPath("anvil/anvil-examples/mySpec.xml"));
-  ASSERT_TRUE(spec) << spec.error().ToString();
+  Fixture tp = LoadTwoPeople();
+  ASSERT_TRUE(tp.doc && tp.spec);
+  const std::optional<AnvilAnnotation>& doc = tp.doc;
+  const std::optional<AnvilSpec>& spec = tp.spec;
   const Skeleton skeleton = DefaultHumanoid();
   RoundTrip rt = ExportAndImport(*doc, &*spec, &*spec, skeleton);
   ASSERT_TRUE(rt.imported);
@@ -454,12 +467,10 @@ TEST(EafImportConformance, TwoPeopleComesBackWithMySpec) {
 TEST(EafImportConformance, TwoPeopleIsAFixedPointWithAnInferredSpec) {
   PB_REQUIRE_SHARED_DATA("anvil/anvil-examples/twoPeople.anvil");
   PB_REQUIRE_SHARED_DATA("anvil/anvil-examples/mySpec.xml");
-  Result<AnvilAnnotation> doc =
-      AnvilAnnotation::Load(testing::SharedDataPath("anvil/anvil-examples/twoPeople.anvil"));
-  ASSERT_TRUE(doc) << doc.error().ToString();
-  Result<AnvilSpec> spec =
-      AnvilSpec::Load(testing::SharedDataPath("anvil/anvil-examples/mySpec.xml"));
-  ASSERT_TRUE(spec) << spec.error().ToString();
+  Fixture tp = LoadTwoPeople();
+  ASSERT_TRUE(tp.doc && tp.spec);
+  const std::optional<AnvilAnnotation>& doc = tp.doc;
+  const std::optional<AnvilSpec>& spec = tp.spec;
   ExpectFixedPoint(*doc, &*spec, nullptr);
 }
 
