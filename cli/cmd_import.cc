@@ -56,7 +56,7 @@ std::string VideoFor(const EafDocument& eaf, const std::filesystem::path& eaf_di
   std::filesystem::path relative;
   if (!m.relative_url.empty()) {
     std::string r = PercentDecode(m.relative_url);
-    if (r.rfind("./", 0) == 0) r.erase(0, 2);
+    if (r.starts_with("./")) r.erase(0, 2);
     relative = std::filesystem::path(r).is_relative() ? eaf_dir / r : std::filesystem::path(r);
   }
   std::error_code ec;

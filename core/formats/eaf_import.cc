@@ -32,12 +32,8 @@ struct PairHash {
   }
 };
 
-bool StartsWith(std::string_view s, std::string_view prefix) {
-  return s.size() >= prefix.size() && s.substr(0, prefix.size()) == prefix;
-}
-
 bool IsLinkType(std::string_view valuetype) {
-  return StartsWith(valuetype, "MultiLink") || StartsWith(valuetype, "ReciprocalLink");
+  return valuetype.starts_with("MultiLink") || valuetype.starts_with("ReciprocalLink");
 }
 bool IsTextType(std::string_view valuetype) {
   return !IsLinkType(valuetype) && valuetype != kTimestampedPoseValueType;
@@ -255,7 +251,7 @@ class Importer {
 
 // "T.A" for a tier T: A (or "" when `id` is not so made).
 std::string Suffix(std::string_view id, std::string_view parent) {
-  if (parent.empty() || id.size() <= parent.size() + 1 || !StartsWith(id, parent) ||
+  if (parent.empty() || id.size() <= parent.size() + 1 || !id.starts_with(parent) ||
       id[parent.size()] != '.') {
     return "";
   }
@@ -279,7 +275,7 @@ bool Importer::ClassifyAttributeTier(const EafTier& tier) {
     if (a == nullptr || !IsTextType(a->valuetype) || options_.spec->FindTrack(tier.id) != nullptr) {
       return false;
     }
-  } else if (StartsWith(tier.linguistic_type, "singleton")) {
+  } else if (tier.linguistic_type.starts_with("singleton")) {
     return false;  // our writer's singleton tracks (linguistic type "singleton")
   }
   attribute_tiers_.push_back({&tier, tier.parent, attribute});
@@ -302,7 +298,7 @@ bool Importer::ClassifyPoseTier(const EafTier& tier) {
       bool poses = false;
       for (const EafAnnotation& a : tier.annotations) {
         if (a.value.empty()) continue;
-        poses = StartsWith(a.value, "{") && a.value.find("\"joints\"") != std::string::npos;
+        poses = a.value.starts_with("{") && a.value.find("\"joints\"") != std::string::npos;
         break;
       }
       if (!poses) continue;
@@ -759,7 +755,7 @@ void Importer::ApplyPoseTiers() {
 
 // "S[7]" of a set S: 7.
 std::optional<int64_t> SetIndex(std::string_view name, std::string_view set) {
-  if (name.size() < set.size() + 3 || !StartsWith(name, set) || name[set.size()] != '[' ||
+  if (name.size() < set.size() + 3 || !name.starts_with(set) || name[set.size()] != '[' ||
       name.back() != ']') {
     return std::nullopt;
   }
@@ -903,7 +899,7 @@ void Importer::ReadCrossLinks() {
 // element links back. An inferred spec names B from a link that goes back.
 void Importer::NameReciprocalPartners() {
   for (const auto& [key, la] : link_attributes_) {
-    if (!StartsWith(la.type, "ReciprocalLink")) continue;
+    if (!la.type.starts_with("ReciprocalLink")) continue;
     std::string partner;
     for (const auto& [ref1, ref2] : la.ends) {
       auto it = attribute_of_.find({ref2, ref1});
@@ -971,7 +967,7 @@ std::string VideoSrc(const EafDocument& eaf) {
   if (eaf.media.empty()) return "";
   const EafMedia& m = eaf.media.front();
   std::string src = m.relative_url.empty() ? m.url : m.relative_url;
-  if (StartsWith(src, "./")) {
+  if (src.starts_with("./")) {
     src = src.substr(2);
   } else if (m.relative_url.empty()) {
     const size_t slash = src.rfind('/');
@@ -1208,11 +1204,11 @@ std::string PercentDecode(std::string_view uri) {
 }
 
 std::string FileUrlPath(std::string_view url) {
-  if (!StartsWith(url, "file:")) return "";
+  if (!url.starts_with("file:")) return "";
   url.remove_prefix(5);
-  if (StartsWith(url, "///")) {
+  if (url.starts_with("///")) {
     url.remove_prefix(2);  // an empty host
-  } else if (StartsWith(url, "//localhost/")) {
+  } else if (url.starts_with("//localhost/")) {
     url.remove_prefix(11);
   }
   std::string path = PercentDecode(url);
