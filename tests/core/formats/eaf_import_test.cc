@@ -628,6 +628,16 @@ std::string Aligned(const std::string& id, const std::string& s1, const std::str
          "</ANNOTATION_VALUE></ALIGNABLE_ANNOTATION></ANNOTATION>";
 }
 
+// ImportEaf onto the spec `spec_xml` (which must parse).
+Result<EafImport> ImportOnto(const EafDocument& eaf, const char* spec_xml) {
+  Result<AnvilSpec> spec = AnvilSpec::Parse(spec_xml, "spec.xml");
+  EXPECT_TRUE(spec) << spec.error().ToString();
+  if (!spec) return tl::unexpected(spec.error());
+  EafImportOptions options;
+  options.spec = &*spec;
+  return ImportEaf(eaf, options);
+}
+
 TEST(EafImport, ADocumentWithoutTiersIsAnError) {
   const EafDocument eaf = Read(Eaf(""));
   Result<EafImport> imported = ImportEaf(eaf, EafImportOptions{});
@@ -643,14 +653,9 @@ TEST(EafImport, TiersTheSpecDoesNotDeclareAreLeftOutWithTheirLine) {
                    "</TIER>\n  <TIER TIER_ID=\"other\" LINGUISTIC_TYPE_REF=\"free\">" +
                    Aligned("a2", "ts1", "ts2", "y") + "</TIER>",
                kSlots));
-  Result<AnvilSpec> spec = AnvilSpec::Parse(R"(<annotation-spec><body>
+  Result<EafImport> imported = ImportOnto(eaf, R"(<annotation-spec><body>
     <track-spec name="gesture" type="primary"><attribute name="phase" valuetype="String"/></track-spec>
-  </body></annotation-spec>)",
-                                            "spec.xml");
-  ASSERT_TRUE(spec);
-  EafImportOptions options;
-  options.spec = &*spec;
-  Result<EafImport> imported = ImportEaf(eaf, options);
+  </body></annotation-spec>)");
   ASSERT_TRUE(imported) << imported.error().ToString();
   ASSERT_EQ(imported->warnings.size(), 1u) << Joined(imported->warnings);
   EXPECT_THAT(imported->warnings[0],
@@ -663,12 +668,9 @@ TEST(EafImport, TiersTheSpecDoesNotDeclareAreLeftOutWithTheirLine) {
   EXPECT_EQ((*d)[0].attributes.at(0).text, "x");
 
   // No tier at all in the spec: an error, not an empty annotation.
-  Result<AnvilSpec> unrelated = AnvilSpec::Parse(
-      R"(<annotation-spec><body><track-spec name="z" type="primary"/></body></annotation-spec>)",
-      "spec.xml");
-  ASSERT_TRUE(unrelated);
-  options.spec = &*unrelated;
-  Result<EafImport> none = ImportEaf(eaf, options);
+  Result<EafImport> none = ImportOnto(
+      eaf,
+      R"(<annotation-spec><body><track-spec name="z" type="primary"/></body></annotation-spec>)");
   ASSERT_FALSE(none);
   EXPECT_THAT(none.error().message,
               HasSubstr("no tier of the EAF document is a track of the spec"));
@@ -681,15 +683,10 @@ TEST(EafImport, SpansWhoseTimesMatchNoElementsAreLeftOut) {
               "</TIER>\n  <TIER TIER_ID=\"s\" LINGUISTIC_TYPE_REF=\"free\">" +
               Aligned("a3", "ts1", "ts2", "ok") + Aligned("a4", "ts1", "ts5", "bad") + "</TIER>",
           kSlots));
-  Result<AnvilSpec> spec = AnvilSpec::Parse(R"(<annotation-spec><body>
+  Result<EafImport> imported = ImportOnto(eaf, R"(<annotation-spec><body>
     <track-spec name="w" type="primary"><attribute name="v" valuetype="String"/></track-spec>
     <track-spec name="s" type="span" ref="w"><attribute name="v" valuetype="String"/></track-spec>
-  </body></annotation-spec>)",
-                                            "spec.xml");
-  ASSERT_TRUE(spec);
-  EafImportOptions options;
-  options.spec = &*spec;
-  Result<EafImport> imported = ImportEaf(eaf, options);
+  </body></annotation-spec>)");
   ASSERT_TRUE(imported) << imported.error().ToString();
   ASSERT_EQ(imported->warnings.size(), 1u) << Joined(imported->warnings);
   EXPECT_THAT(imported->warnings[0], HasSubstr("annotation \"a4\" (line 8)"));
@@ -1086,15 +1083,10 @@ TEST(EafImport, CrossLinksTheSpecRejectsStillAreNotMembers) {
       Read(Eaf("  <TIER TIER_ID=\"w\" LINGUISTIC_TYPE_REF=\"free\">" +
                    Aligned("a1", "ts1", "ts3", "x") + Aligned("a2", "ts4", "ts2", "y") + "</TIER>",
                kSlots, links));
-  Result<AnvilSpec> spec = AnvilSpec::Parse(R"(<annotation-spec><body>
+  Result<EafImport> imported = ImportOnto(eaf, R"(<annotation-spec><body>
     <track-spec name="w" type="primary"><attribute name="v"/></track-spec>
     <set-spec name="S"><attribute name="n"/><attribute name="m" valuetype="MultiLink"/></set-spec>
-  </body></annotation-spec>)",
-                                            "spec.xml");
-  ASSERT_TRUE(spec) << spec.error().ToString();
-  EafImportOptions options;
-  options.spec = &*spec;
-  Result<EafImport> imported = ImportEaf(eaf, options);
+  </body></annotation-spec>)");
   ASSERT_TRUE(imported) << imported.error().ToString();
   ASSERT_EQ(imported->warnings.size(), 1u) << Joined(imported->warnings);
   EXPECT_THAT(imported->warnings[0], HasSubstr("reference link \"c1\" in \"w.x\": the spec "
