@@ -21,7 +21,11 @@ Result<std::vector<double>> EvaluatePuppetScript(const PuppetSpec& spec,
   // Per-key DOF vectors, then linear interpolation.
   auto key_vector = [&](const PuppetScriptKey& k) -> Result<std::vector<double>> {
     std::vector<double> v;
-    for (const auto& [name, angles] : k.angles_rad) {
+    for (const auto& entry : k.angles_rad) {
+      // Named references, not a structured binding: Clang 14 (Debian 12)
+      // cannot capture a binding in the lambda below.
+      const auto& name = entry.first;
+      const auto& angles = entry.second;
       auto it = std::find_if(spec.joints.begin(), spec.joints.end(),
                              [&](const PuppetJointSpec& j) { return j.name == name; });
       if (it == spec.joints.end()) {
