@@ -71,41 +71,6 @@ constexpr const char* kExportHelp = R"(usage: posebridge export A.anvil --track 
 Outputs can be combined in one call; each file is replaced atomically.
 )";
 
-struct Loaded {
-  AnvilAnnotation doc;
-  pb::Skeleton skeleton;
-  KeyPoseTrack keys;
-  std::string track;
-  int64_t element;
-};
-
-// Parses the options `sample` and `export` share and reads the key poses.
-Result<Loaded> LoadKeys(const Args& args) {
-  if (args.positional().empty()) {
-    return Fail(ErrorCode::kInvalidArgument, "name an annotation file");
-  }
-  if (!args.Has("--track") || !args.Has("--element")) {
-    return Fail(ErrorCode::kInvalidArgument, "needs --track T and --element I");
-  }
-  auto element = args.GetInt("--element");
-  if (!element) return Fail(element.error());
-  auto skel = LoadSkeleton(args.GetOr("--skeleton", "default"));
-  if (!skel) return Fail(skel.error());
-  auto doc = AnvilAnnotation::Load(args.positional()[0]);
-  if (!doc) return Fail(doc.error());
-  const std::string track = *args.Get("--track");
-  auto keys = doc->ReadKeyPoses(*skel, track, **element);
-  if (!keys) return Fail(keys.error().file.empty() ? keys.error().InFile(args.positional()[0])
-                                                   : keys.error());
-  if (keys->empty()) {
-    return Fail(Error{ErrorCode::kInvalidArgument,
-                      "track '" + track + "' element " + std::to_string(**element) +
-                          " holds no key pose",
-                      args.positional()[0], 0, 0, -1, {}});
-  }
-  return Loaded{std::move(*doc), std::move(*skel), std::move(*keys), track, **element};
-}
-
 Result<double> Fps(const Args& args) {
   auto fps = args.GetDouble("--fps");
   if (!fps) return Fail(fps.error());

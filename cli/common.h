@@ -10,7 +10,9 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/args.h"
+#include "core/animation/key_pose_track.h"
 #include "core/animation/pose.h"
+#include "core/formats/anvil_annotation.h"
 #include "core/formats/anvil_spec.h"
 #include "core/math/transform.h"
 #include "core/result.h"
@@ -38,6 +40,20 @@ Result<Skeleton> LoadSkeleton(const std::string& name, std::vector<std::string>*
 // "default".
 std::string PoseSkeletonName(const std::string& explicit_name, const AnvilSpec* spec,
                              const std::string& spec_path);
+
+// The key poses of one annotation element, as `sample`, `export` and
+// `render` read them: the annotation (positional argument), --track T,
+// --element I and --skeleton S (default "default"). Fails with
+// kInvalidArgument and no file for a missing option (a usage error), and
+// when the element holds no key pose.
+struct Loaded {
+  AnvilAnnotation doc;
+  pb::Skeleton skeleton;
+  KeyPoseTrack keys;
+  std::string track;
+  int64_t element;
+};
+Result<Loaded> LoadKeys(const Args& args);
 
 // One pose as a JSON Lines object, the contract of `replay` and `sample`:
 // {"t":s,"frame":n,"joints":{name:[w,x,y,z]},"positions":{name:[x,y,z]}}
