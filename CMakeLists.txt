@@ -3,7 +3,7 @@ project(posebridge VERSION 0.1.0 LANGUAGES CXX)
 
 # posebridge: tangible puppets and multitouch screens as input for 3D pose
 # annotation. One library per top-level folder; dependencies point one way:
-#   core <- protocols <- devices <- simulators <- cli
+#   core <- protocols <- devices <- simulators <- cli, core <- gui <- cli
 # See ../shared/DESIGN.md (architecture) and README.md (quick start).
 
 set(CMAKE_CXX_STANDARD 20)
@@ -46,10 +46,24 @@ if(PB_WITH_LIBUSB)
   endif()
 endif()
 
+# The renderer (gui/): OSMesa for headless images, libpng to save them.
+if(PB_WITH_OSMESA)
+  pkg_check_modules(OSMESA IMPORTED_TARGET osmesa)
+  find_package(PNG)
+  if(NOT OSMESA_FOUND OR NOT PNG_FOUND)
+    message(STATUS "OSMesa or libpng not found: `posebridge render` is disabled "
+                   "(install libosmesa6-dev libpng-dev)")
+    set(PB_WITH_OSMESA OFF)
+  endif()
+endif()
+
 add_subdirectory(core)
 add_subdirectory(protocols)
 add_subdirectory(devices)
 add_subdirectory(simulators)
+if(PB_WITH_OSMESA)
+  add_subdirectory(gui)
+endif()
 add_subdirectory(cli)
 
 if(PB_BUILD_TESTS)

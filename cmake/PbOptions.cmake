@@ -3,6 +3,7 @@
 option(PB_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PB_WITH_HIDAPI "Build the hidapi (hidraw) puppet backend" ON)
 option(PB_WITH_LIBUSB "Watch USB hotplug with libusb (reopens unplugged puppets at once)" ON)
+option(PB_WITH_OSMESA "Build the OSMesa renderer (gui/, posebridge render)" ON)
 option(PB_WERROR "Treat warnings as errors" ON)
 option(PB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(PB_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (Clang only)" OFF)

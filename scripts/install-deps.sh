@@ -15,6 +15,7 @@ packages=(
   cmake ninja-build g++ pkg-config
   libeigen3-dev libpugixml-dev libfast-float-dev libexpected-dev nlohmann-json3-dev libyaml-cpp-dev
   libhidapi-dev libusb-1.0-0-dev libzip-dev liblo-dev libevdev-dev
+  libosmesa6-dev libpng-dev
   libgtest-dev libgmock-dev
 )
 case "${1:-}" in
