@@ -10,6 +10,7 @@ add_library(pb_cli
   cmd_complexity.cc
   cmd_ik.cc
   cmd_touch.cc
+  cmd_render.cc
 )
 target_link_libraries(pb_cli PUBLIC pb_simulators nlohmann_json::nlohmann_json)
 # .zae (zipped COLLADA) skeletons: libzip, found with pkg-config. Without it
@@ -23,6 +24,11 @@ if(LIBZIP_FOUND)
   target_compile_definitions(pb_cli PRIVATE PB_HAVE_LIBZIP)
 else()
   message(STATUS "libzip not found: posebridge will not read .zae archives")
+endif()
+# `render` needs the OSMesa renderer (gui/); without it the command says so.
+if(PB_WITH_OSMESA)
+  target_link_libraries(pb_cli PRIVATE pb_gui)
+  target_compile_definitions(pb_cli PRIVATE PB_HAVE_RENDER)
 endif()
 pb_target_defaults(pb_cli)
 

@@ -38,6 +38,7 @@ commands:
   complexity score how much an annotation's key poses move (K = T + R)
   export     export key poses as COLLADA or BVH, or an annotation as ELAN EAF
   import     read an ELAN EAF document into an ANVIL annotation
+  render     draw one pose as a PNG image (offscreen, no display needed)
   skeleton   show a skeleton's joints and chains
   ik         place a chain's end effector on a target (inverse kinematics)
   devices    list puppets, touchscreens, simulators and (--tuio) TUIO sources
@@ -378,10 +379,7 @@ int Run(const std::vector<std::string>& argv, std::ostream& out, std::ostream& e
   if (cmd == "complexity") return CmdComplexity(rest, out, err);
   if (cmd == "ik") return CmdIk(rest, out, err);
   if (cmd == "calibrate") return CmdCalibrate(rest, out, err);
-  if (cmd == "render") {
-    err << "posebridge: '" << cmd << "' is not implemented yet in this version\n";
-    return kExitFailure;
-  }
+  if (cmd == "render") return CmdRender(rest, out, err);
   err << "posebridge: unknown command '" << cmd << "' (see: posebridge --help)\n";
   return kExitUsage;
 }

@@ -26,6 +26,7 @@ int CmdExport(const std::vector<std::string>& argv, std::ostream& out, std::ostr
 int CmdImport(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
 int CmdComplexity(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
 int CmdIk(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
+int CmdRender(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err);
 
 class Args;
 // cmd_touch.cc: `replay` of a touch recording, evemu (.evemu, .events,

@@ -1,7 +1,9 @@
 #include "cli/common.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cctype>
+#include <cmath>
 #include <cstdint>
 #include <csignal>
 #include <filesystem>
@@ -158,6 +160,61 @@ Result<Loaded> LoadKeys(const Args& args) {
                       args.positional()[0], 0, 0, -1, {}});
   }
   return Loaded{std::move(*doc), std::move(*skel), std::move(*keys), track, **element};
+}
+
+namespace {
+
+tl::unexpected<Error> PoseLineError(std::string message) {
+  return Fail(ErrorCode::kParse, std::move(message));
+}
+
+}  // namespace
+
+Result<Pose> ParsePoseLine(std::string_view text, const Skeleton& skeleton) {
+  const Json json = Json::parse(text.begin(), text.end(), nullptr, /*allow_exceptions=*/false);
+  if (json.is_discarded() || !json.is_object()) {
+    return PoseLineError("not a JSON object (a pose line as 'replay --jsonl' prints)");
+  }
+  const auto joints = json.find("joints");
+  if (joints == json.end() || !joints->is_object()) {
+    return PoseLineError("the line has no \"joints\" object");
+  }
+  Pose pose = Pose::Rest(skeleton);
+  for (const auto& [name, value] : joints->items()) {
+    const std::optional<int> joint = skeleton.FindJoint(name);
+    if (!joint) {
+      return PoseLineError("joint '" + name + "' is not in the skeleton");
+    }
+    if (!value.is_array() || value.size() != 4 ||
+        !std::all_of(value.begin(), value.end(), [](const Json& v) { return v.is_number(); })) {
+      return PoseLineError("joint '" + name + "': want [w,x,y,z], four numbers");
+    }
+    Quat q(value[0].get<double>(), value[1].get<double>(), value[2].get<double>(),
+           value[3].get<double>());  // Eigen's (w, x, y, z) constructor
+    const double norm = q.norm();
+    if (!std::isfinite(norm) || norm < 1e-9) {
+      return PoseLineError("joint '" + name + "': not a rotation (zero or not finite)");
+    }
+    q.normalize();
+    pose.local_rotations[static_cast<size_t>(*joint)] = q;
+  }
+  if (const auto positions = json.find("positions"); positions != json.end()) {
+    if (!positions->is_object()) {
+      return PoseLineError("\"positions\" is not an object");
+    }
+    if (const auto root = positions->find(skeleton.name(0)); root != positions->end()) {
+      if (!root->is_array() || root->size() != 3 ||
+          !std::all_of(root->begin(), root->end(), [](const Json& v) { return v.is_number(); })) {
+        return PoseLineError("position of '" + skeleton.name(0) + "': want [x,y,z] in metres");
+      }
+      const Vec3 p((*root)[0].get<double>(), (*root)[1].get<double>(), (*root)[2].get<double>());
+      if (!p.allFinite()) {
+        return PoseLineError("position of '" + skeleton.name(0) + "' is not finite");
+      }
+      pose.root_translation_m = p;
+    }
+  }
+  return pose;
 }
 
 int Usage(std::ostream& err, const char* cmd, const std::string& message) {

@@ -62,6 +62,14 @@ Result<Loaded> LoadKeys(const Args& args);
 Json PoseLine(const Skeleton& skeleton, const Pose& pose, double t_s, int64_t frame,
               std::span<Transform> models);
 
+// The pose of one such line, for `skeleton`: "joints" (required; a joint it
+// does not name keeps its rest rotation; each [w,x,y,z] is normalised and
+// must not be zero) and, when given, "positions" of the first root joint
+// (the pose's root translation). Fails (kParse, no location: the caller
+// knows the file and line) on anything else: not a JSON object, a joint the
+// skeleton lacks, a value that is not 4 (3) finite numbers.
+Result<Pose> ParsePoseLine(std::string_view text, const Skeleton& skeleton);
+
 // Writes `json` on one line.
 void WriteJsonLine(std::ostream& out, const Json& json);
 

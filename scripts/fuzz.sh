@@ -29,7 +29,7 @@ fi
 if [[ $(id -u) -eq 0 ]]; then scripts/install-deps.sh --fuzz; fi
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DPB_BUILD_TESTS=OFF -DPB_BUILD_FUZZERS=ON -DPB_WITH_HIDAPI=OFF >/dev/null
-targets=(hid_recording_fuzz report_descriptor_fuzz puppet_decoder_fuzz mapping_file_fuzz anvil_annotation_fuzz anvil_spec_fuzz collada_reader_fuzz eaf_reader_fuzz evemu_fuzz libinput_recording_fuzz tuio_fuzz calibration_file_fuzz)
+targets=(hid_recording_fuzz report_descriptor_fuzz puppet_decoder_fuzz mapping_file_fuzz anvil_annotation_fuzz anvil_spec_fuzz collada_reader_fuzz eaf_reader_fuzz evemu_fuzz libinput_recording_fuzz tuio_fuzz calibration_file_fuzz pose_line_fuzz)
 cmake --build build-fuzz -j"$(nproc)" --target "${targets[@]}"
 
 shared=../shared/data
@@ -57,6 +57,7 @@ seed calibration_file_fuzz examples/*.cal
 seed evemu_fuzz "$shared"/recordings/evemu/*.e* "$shared"/recordings/evemu/*.desc
 seed libinput_recording_fuzz examples/*.yml
 seed tuio_fuzz
+seed pose_line_fuzz tests/fuzz/seeds/*.jsonl
 # Two TUIO frames (a cursor down, then lifted), as tests/fuzz/tuio_fuzz.cc
 # splits datagrams.
 command -v python3 >/dev/null && python3 - "$corpus/tuio_fuzz/two-frames" <<'PY'

@@ -591,7 +591,6 @@ TEST(CliErrors, BadInputGetsOneClearLineAndANonZeroExit) {
       {{"capture", "-o", "/tmp/x.anvil", "--fps", "-3"}, 2, "--fps must be > 0"},
       {{"capture"}, 2, "needs -o"},
       {{"skeleton", "robot.dae"}, 1, "robot.dae: no such file"},
-      {{"render"}, 1, "not implemented yet"},
       {{"ik"}, 2, "needs --chain C and --target X,Y,Z"},
   };
   for (const Case& c : cases) {
