@@ -12,3 +12,36 @@ target_link_libraries(pb_gui PUBLIC pb_core PRIVATE PkgConfig::OSMESA PNG::PNG)
 target_include_directories(pb_gui PUBLIC ${OSMESA_INCLUDE_DIRS})
 pb_target_defaults(pb_gui)
 
+# The pose studio (posebridge-studio): GLFW and Dear ImGui (Debian's
+# libglfw3-dev and libimgui-dev). Debian ships ImGui's GLFW and OpenGL 3
+# backends as sources only; they are built here as they come, with their
+# own warnings (third-party code, not held to ours).
+target_sources(pb_gui PRIVATE studio_model.cc)
+pkg_check_modules(GLFW IMPORTED_TARGET glfw3)
+pkg_check_modules(IMGUI IMPORTED_TARGET imgui)
+set(PB_IMGUI_BACKENDS /usr/share/doc/libimgui-dev/examples/backends CACHE PATH
+    "Dear ImGui's backend sources (Debian: libimgui-dev)")
+find_package(OpenGL COMPONENTS OpenGL)
+find_path(PB_IMGUI_BACKEND_HEADERS imgui_impl_glfw.h PATH_SUFFIXES imgui/backends)
+if(GLFW_FOUND AND IMGUI_FOUND AND OpenGL_OpenGL_FOUND AND PB_IMGUI_BACKEND_HEADERS AND
+   EXISTS ${PB_IMGUI_BACKENDS}/imgui_impl_glfw.cpp)
+  add_library(pb_imgui_backends STATIC
+    ${PB_IMGUI_BACKENDS}/imgui_impl_glfw.cpp
+    ${PB_IMGUI_BACKENDS}/imgui_impl_opengl3.cpp)
+  target_link_libraries(pb_imgui_backends PUBLIC PkgConfig::IMGUI PkgConfig::GLFW OpenGL::GL)
+  # Not the backend's own GL loader, which writes past its table in ImGui
+  # 1.86 (gui/imgui_gl.h): libGL's exported functions.
+  target_compile_definitions(pb_imgui_backends PRIVATE IMGUI_IMPL_OPENGL_LOADER_CUSTOM)
+  target_compile_options(pb_imgui_backends PRIVATE
+    -include ${CMAKE_CURRENT_SOURCE_DIR}/imgui_gl.h)
+  target_include_directories(pb_imgui_backends PUBLIC ${PB_IMGUI_BACKEND_HEADERS})
+  target_compile_options(pb_imgui_backends PRIVATE -w)
+  add_executable(posebridge-studio studio_main.cc glfw_window.cc)
+  target_link_libraries(posebridge-studio PRIVATE pb_gui pb_cli pb_imgui_backends)
+  pb_target_defaults(posebridge-studio)
+  set(PB_HAVE_STUDIO ON PARENT_SCOPE)
+else()
+  message(STATUS "GLFW or Dear ImGui not found: posebridge-studio is not built "
+                 "(install libglfw3-dev libimgui-dev)")
+  set(PB_HAVE_STUDIO OFF PARENT_SCOPE)
+endif()

@@ -2,7 +2,8 @@
 # Installs posebridge's build dependencies from Debian 12 packages.
 #   scripts/install-deps.sh          build dependencies
 #   scripts/install-deps.sh --test   also the programs the conformance tests
-#                                    run (xmllint, Blender 3.4) and the fuzz
+#                                    run (xmllint, Blender 3.4), the studio
+#                                    test's X server (Xvfb) and what the fuzz
 #                                    smoke run needs (clang, xxd)
 #   scripts/install-deps.sh --fuzz   just the fuzzing tools
 #   scripts/install-deps.sh --bench  also what bench/ links (Google Benchmark,
@@ -15,11 +16,11 @@ packages=(
   cmake ninja-build g++ pkg-config
   libeigen3-dev libpugixml-dev libfast-float-dev libexpected-dev nlohmann-json3-dev libyaml-cpp-dev
   libhidapi-dev libusb-1.0-0-dev libzip-dev liblo-dev libevdev-dev
-  libosmesa6-dev libpng-dev
+  libosmesa6-dev libpng-dev libglfw3-dev libimgui-dev
   libgtest-dev libgmock-dev
 )
 case "${1:-}" in
-  --test) packages+=(libxml2-utils blender libassimp-dev clang xxd) ;;
+  --test) packages+=(libxml2-utils blender libassimp-dev clang xxd xvfb xauth) ;;
   --fuzz) packages+=(clang xxd) ;;
   --bench) packages+=(libbenchmark-dev liborocos-kdl-dev libassimp-dev) ;;
 esac

@@ -1,2 +1,7 @@
 pb_add_test(image_test SOURCES image_test.cc LIBS pb_gui)
 pb_add_test(skeleton_renderer_test SOURCES skeleton_renderer_test.cc LIBS pb_gui LABELS render)
+pb_add_test(studio_test SOURCES studio_test.cc LIBS pb_gui LABELS gui)
+if(PB_HAVE_STUDIO)
+  target_compile_definitions(studio_test PRIVATE PB_HAVE_STUDIO)
+  add_dependencies(studio_test posebridge-studio)
+endif()

@@ -1,0 +1,272 @@
+// posebridge-studio: the pose studio. A window (GLFW) with the figure view
+// and Dear ImGui panels: pick an annotation element that holds key poses,
+// scrub or play its interpolated gesture, turn the view with the mouse.
+//
+//   posebridge-studio [A.anvil] [--skeleton S] [--size WxH] [--script FILE]
+//
+// --script runs one action a line, one per frame, instead of waiting for
+// the mouse (gui/studio_model.h lists them): how the tests drive the studio
+// under Xvfb and take screenshots.
+#include <GLFW/glfw3.h>
+#include <imgui.h>
+#include <imgui_impl_glfw.h>
+#include <imgui_impl_opengl3.h>
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cli/common.h"
+#include "core/io/file.h"
+#include "gui/glfw_window.h"
+#include "gui/image.h"
+#include "gui/skeleton_renderer.h"
+#include "gui/studio_model.h"
+
+namespace pb::gui {
+namespace {
+
+constexpr const char* kUsage =
+    R"(usage: posebridge-studio [A.anvil] [--skeleton S] [--size WxH] [--script FILE]
+
+The pose studio: the key poses of an ANVIL annotation, played back on the
+skeleton (default: the default humanoid). Pick an element, scrub its time,
+play it; drag with the mouse to turn the view, use the wheel to zoom, and
+the view buttons for the front, side and top views of 'posebridge render'.
+--size     the window, default 1280x800
+--script   actions to run, one a line, one per frame (select TRACK INDEX,
+           time S, interpolation I, play, pause, advance S, view V,
+           orbit DX DY, zoom F, panels on|off, screenshot FILE.png, quit)
+)";
+
+struct Options {
+  std::string anvil;
+  std::string skeleton = "default";
+  std::string script;
+  int width = 1280;
+  int height = 800;
+};
+
+int UsageError(const std::string& message) {
+  std::cerr << "posebridge-studio: " << message << " (see: posebridge-studio --help)\n";
+  return 2;
+}
+
+std::optional<std::pair<int, int>> ParseSize(const std::string& s) {
+  int w = 0, h = 0;
+  char x = 0, rest = 0;
+  if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &rest) != 3 || x != 'x' || w < 64 || h < 64 ||
+      w > 8192 || h > 8192) {
+    return std::nullopt;
+  }
+  return std::make_pair(w, h);
+}
+
+const char* kInterpolations[] = {"slerp", "nlerp", "spline"};
+
+void Panels(StudioModel& model, int width, int height) {
+  ImGui::SetNextWindowPos(ImVec2(10, 10), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowSize(ImVec2(360, 0), ImGuiCond_FirstUseEver);
+  ImGui::Begin("posebridge studio");
+  if (model.path().empty()) {
+    ImGui::TextWrapped("No annotation: the rest pose. Open one with posebridge-studio A.anvil.");
+  } else {
+    ImGui::TextWrapped("%s", model.path().c_str());
+  }
+  const auto& elements = model.elements();
+  if (!model.path().empty() && elements.empty()) ImGui::Text("No element holds key poses.");
+  if (!elements.empty()) {
+    const auto label = [](const PoseElement& e) {
+      char buf[256];
+      std::snprintf(buf, sizeof buf, "%s #%lld  (%zu keys, %.2f-%.2f s)", e.track.c_str(),
+                    static_cast<long long>(e.index), e.keys, e.first_key_s, e.last_key_s);
+      return std::string(buf);
+    };
+    const size_t current = model.selected().value_or(0);
+    if (ImGui::BeginCombo("element", label(elements[current]).c_str())) {
+      for (size_t i = 0; i < elements.size(); ++i) {
+        if (ImGui::Selectable(label(elements[i]).c_str(), i == current)) (void)model.Select(i);
+      }
+      ImGui::EndCombo();
+    }
+    const PoseElement& e = elements[current];
+    double t = model.time_s();
+    if (ImGui::SliderScalar("time (s)", ImGuiDataType_Double, &t, &e.first_key_s, &e.last_key_s,
+                            "%.3f")) {
+      model.SetTime(t);
+    }
+    if (ImGui::Button(model.playing() ? "Pause" : "Play")) model.SetPlaying(!model.playing());
+    ImGui::SameLine();
+    int interpolation = static_cast<int>(model.interpolation());
+    ImGui::SetNextItemWidth(120);
+    if (ImGui::Combo("interpolation", &interpolation, kInterpolations, 3)) {
+      model.SetInterpolation(static_cast<Interpolation>(interpolation));
+    }
+  }
+  ImGui::Separator();
+  if (ImGui::Button("Front")) model.SetView(View::kFront, width, height);
+  ImGui::SameLine();
+  if (ImGui::Button("Side")) model.SetView(View::kSide, width, height);
+  ImGui::SameLine();
+  if (ImGui::Button("Top")) model.SetView(View::kTop, width, height);
+  ImGui::TextDisabled("drag: turn the view   wheel: zoom");
+  ImGui::End();
+}
+
+int Run(const Options& options) {
+  auto skeleton = cli::LoadSkeleton(options.skeleton);
+  if (!skeleton) {
+    std::cerr << "posebridge-studio: " << skeleton.error().ToString() << '\n';
+    return 1;
+  }
+  StudioModel model(std::move(*skeleton));
+  if (!options.anvil.empty()) {
+    if (auto opened = model.Open(options.anvil); !opened) {
+      std::cerr << "posebridge-studio: " << opened.error().ToString() << '\n';
+      return 1;
+    }
+  }
+  std::vector<StudioAction> script;
+  const bool scripted = !options.script.empty();
+  if (scripted) {
+    auto text = ReadFile(options.script);
+    if (!text) {
+      std::cerr << "posebridge-studio: " << text.error().ToString() << '\n';
+      return 1;
+    }
+    auto parsed = ParseStudioScript(*text, options.script);
+    if (!parsed) {
+      std::cerr << "posebridge-studio: " << parsed.error().ToString() << '\n';
+      return 1;
+    }
+    script = std::move(*parsed);
+  }
+
+  auto window = GlfwWindow::Create("posebridge studio", options.width, options.height);
+  if (!window) {
+    std::cerr << "posebridge-studio: " << window.error().ToString() << '\n';
+    return 1;
+  }
+  auto renderer = SkeletonRenderer::Create(**window);
+  if (!renderer) {
+    std::cerr << "posebridge-studio: " << renderer.error().ToString() << '\n';
+    return 1;
+  }
+  IMGUI_CHECKVERSION();
+  ImGui::CreateContext();
+  ImGuiIO& io = ImGui::GetIO();
+  io.IniFilename = nullptr;  // no imgui.ini next to the user's files
+  ImGui::StyleColorsLight();
+  ImGui_ImplGlfw_InitForOpenGL((*window)->window(), true);
+  ImGui_ImplOpenGL3_Init("#version 330 core");
+
+  model.SetView(View::kFront, (*window)->width(), (*window)->height());
+  const RenderStyle style;
+  bool panels = true;
+  size_t next = 0;
+  int status = 0;
+  bool quit = false;
+  while (!quit && !(*window)->ShouldClose()) {
+    glfwPollEvents();
+    const int w = (*window)->width(), h = (*window)->height();
+    model.Resize(w, h);
+    std::optional<std::string> screenshot;
+    if (scripted) {
+      if (next == script.size()) break;
+      const StudioAction& a = script[next++];
+      if (a.kind == StudioAction::Kind::kQuit) break;
+      if (a.kind == StudioAction::Kind::kPanels) panels = a.on;
+      if (a.kind == StudioAction::Kind::kScreenshot) screenshot = a.text;
+      if (auto applied = ApplyStudioAction(a, w, h, &model); !applied) {
+        std::cerr << "posebridge-studio: " << options.script << ":" << a.line << ": "
+                  << applied.error().message << '\n';
+        status = 1;
+        break;
+      }
+    } else {
+      model.Advance(static_cast<double>(io.DeltaTime));
+    }
+
+    ImGui_ImplOpenGL3_NewFrame();
+    ImGui_ImplGlfw_NewFrame();
+    ImGui::NewFrame();
+    if (!io.WantCaptureMouse) {
+      if (ImGui::IsMouseDragging(ImGuiMouseButton_Left) ||
+          ImGui::IsMouseDragging(ImGuiMouseButton_Right)) {
+        model.Orbit(static_cast<double>(io.MouseDelta.x), static_cast<double>(io.MouseDelta.y));
+      }
+      if (io.MouseWheel != 0.0f) model.Zoom(std::pow(1.1, static_cast<double>(io.MouseWheel)));
+    }
+    if (panels) Panels(model, w, h);
+    ImGui::Render();
+
+    auto figure = BuildFigure(model.skeleton(), model.pose(), style);
+    if (!figure) {
+      std::cerr << "posebridge-studio: " << figure.error().ToString() << '\n';
+      status = 1;
+      break;
+    }
+    if (auto drawn = renderer->Draw(figure->posed, model.camera(), style, w, h); !drawn) {
+      std::cerr << "posebridge-studio: " << drawn.error().ToString() << '\n';
+      status = 1;
+      break;
+    }
+    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+    if (screenshot) {
+      auto image = renderer->ReadPixels(w, h);
+      auto saved = image ? SavePng(*screenshot, *image) : Result<void>(Fail(image.error()));
+      if (!saved) {
+        std::cerr << "posebridge-studio: " << saved.error().ToString() << '\n';
+        status = 1;
+        break;
+      }
+    }
+    (*window)->SwapBuffers();
+  }
+  ImGui_ImplOpenGL3_Shutdown();
+  ImGui_ImplGlfw_Shutdown();
+  ImGui::DestroyContext();
+  return status;
+}
+
+}  // namespace
+}  // namespace pb::gui
+
+int main(int argc, char** argv) {
+  pb::gui::Options options;
+  const std::vector<std::string> args(argv + 1, argv + argc);
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    const auto value = [&](std::string* out) {
+      if (i + 1 >= args.size()) return false;
+      *out = args[++i];
+      return true;
+    };
+    if (a == "--help" || a == "-h") {
+      std::cout << pb::gui::kUsage;
+      return 0;
+    } else if (a == "--skeleton") {
+      if (!value(&options.skeleton)) return pb::gui::UsageError("--skeleton needs a value");
+    } else if (a == "--script") {
+      if (!value(&options.script)) return pb::gui::UsageError("--script needs a file");
+    } else if (a == "--size") {
+      std::string s;
+      if (!value(&s)) return pb::gui::UsageError("--size needs WxH");
+      const auto wh = pb::gui::ParseSize(s);
+      if (!wh)
+        return pb::gui::UsageError("--size wants WIDTHxHEIGHT, 64 to 8192 each, not '" + s + "'");
+      options.width = wh->first;
+      options.height = wh->second;
+    } else if (!a.empty() && a[0] == '-') {
+      return pb::gui::UsageError("unknown option " + a);
+    } else if (options.anvil.empty()) {
+      options.anvil = a;
+    } else {
+      return pb::gui::UsageError("one annotation at a time");
+    }
+  }
+  return pb::gui::Run(options);
+}
