@@ -12,6 +12,8 @@
 #include "core/io/file.h"
 
 #ifdef PB_HAVE_RENDER
+#include "core/formats/collada_geometry.h"
+#include "gui/figure_meshes.h"
 #include "gui/image.h"
 #include "gui/osmesa_context.h"
 #include "gui/skeleton_renderer.h"
@@ -22,9 +24,9 @@ namespace {
 
 constexpr const char* kRenderHelp =
     R"(usage: posebridge render A.anvil --track T --element I --time S
-         [--interpolation slerp|nlerp|spline] [--skeleton S]
+         [--interpolation slerp|nlerp|spline] [--skeleton S] [--no-meshes]
          [--view front|side|top] [--size WxH] -o OUT.png
-       posebridge render --pose FILE [--line N] [--skeleton S]
+       posebridge render --pose FILE [--line N] [--skeleton S] [--no-meshes]
          [--view front|side|top] [--size WxH] -o OUT.png
 
 Draws one pose of the skeleton as a stick figure (a sphere per joint, a
@@ -40,7 +42,9 @@ The pose is either
                "positions":{...}}): the file's first line, or line N with
                --line N. Joints it does not name keep their rest rotation;
                the root joint's position, when given, places the figure.
---skeleton     the skeleton (default: the default humanoid)
+--skeleton     the skeleton (default: the default humanoid); a COLLADA file's
+               meshes are drawn on it, posed with it (rigid on their joints,
+               or skinned), unless --no-meshes
 --view         front (default; the eye on +Z), side (from the figure's
                left, +X) or top (from above); orthographic, framed to hold
                the pose and the rest pose, so one skeleton's images share a
@@ -103,7 +107,7 @@ Result<Pose> ReadPoseLine(const std::string& file, int64_t wanted, const Skeleto
 int CmdRender(const std::vector<std::string>& argv, std::ostream& out, std::ostream& err) {
   OptionSpec spec{{"--track", "--element", "--time", "--interpolation", "--skeleton", "--pose",
                    "--line", "--view", "--size", "-o"},
-                  {"--help"},
+                  {"--no-meshes", "--help"},
                   1};
   auto args = Args::Parse("render", argv, spec);
   if (!args) return Usage(err, "render", args.error().message);
@@ -182,6 +186,22 @@ int CmdRender(const std::vector<std::string>& argv, std::ostream& out, std::ostr
     skeleton.emplace(std::move(loaded->skeleton));
   }
 
+  // A COLLADA skeleton's meshes. The skeleton itself read, a problem with
+  // its meshes only costs the meshes, with a note.
+  std::optional<gui::FigureMeshes> meshes;
+  const std::string skeleton_name = args->GetOr("--skeleton", "default");
+  if (!args->Has("--no-meshes") && skeleton_name != "default" &&
+      !EndsWithNoCase(skeleton_name, ".zae")) {
+    ColladaSkeleton collada;
+    auto geometry = LoadColladaGeometry(skeleton_name, {}, {}, &collada);
+    if (!geometry) {
+      err << "posebridge render: " << geometry.error().ToString()
+          << "; drawing the skeleton without meshes (--no-meshes skips them)\n";
+    } else if (!geometry->meshes.empty()) {
+      meshes.emplace(gui::BindFigureMeshes(std::move(*geometry), collada, *skeleton));
+      options.meshes = &*meshes;
+    }
+  }
   auto rendering = gui::RenderPose(*skeleton, pose, options);
   if (!rendering) {
     err << "posebridge render: " << rendering.error().ToString() << '\n';

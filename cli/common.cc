@@ -28,13 +28,6 @@ void OnSignal(int) { g_stop.store(true); }
 
 }  // namespace
 
-namespace {
-
-// A .zae is a zip archive whose manifest.xml names the root document:
-// <dae_root>./name.dae</dae_root>. Without a manifest, its only .dae.
-// Entries above this size are refused rather than allocated.
-constexpr uint64_t kMaxZaeEntryBytes = uint64_t{1} << 30;
-
 bool EndsWithNoCase(std::string_view s, std::string_view suffix) {
   if (s.size() < suffix.size()) return false;
   for (size_t i = 0; i < suffix.size(); ++i) {
@@ -43,6 +36,13 @@ bool EndsWithNoCase(std::string_view s, std::string_view suffix) {
   }
   return true;
 }
+
+namespace {
+
+// A .zae is a zip archive whose manifest.xml names the root document:
+// <dae_root>./name.dae</dae_root>. Without a manifest, its only .dae.
+// Entries above this size are refused rather than allocated.
+constexpr uint64_t kMaxZaeEntryBytes = uint64_t{1} << 30;
 
 Error FileError(ErrorCode code, std::string message, const std::string& file) {
   return Error{code, std::move(message), file, 0, 0, -1, {}};

@@ -27,6 +27,9 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailure = 1;
 inline constexpr int kExitUsage = 2;
 
+// Whether `s` ends with `suffix` (lower case), ignoring the case of `s`.
+bool EndsWithNoCase(std::string_view s, std::string_view suffix);
+
 // "default" -> the default humanoid; any other name is a COLLADA file:
 // FILE.dae (core/formats/collada_reader.h, every root joint, the visual
 // scene's rest pose) or a FILE.zae archive (unzipped here with libzip: the

@@ -7,6 +7,7 @@ add_library(pb_gui
   gl_functions.cc
   osmesa_context.cc
   skeleton_renderer.cc
+  figure_meshes.cc
 )
 target_link_libraries(pb_gui PUBLIC pb_core PRIVATE PkgConfig::OSMESA PNG::PNG)
 target_include_directories(pb_gui PUBLIC ${OSMESA_INCLUDE_DIRS})

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/kinematics/forward_kinematics.h"
+#include "gui/figure_meshes.h"
 #include "gui/osmesa_context.h"
 
 namespace pb::gui {
@@ -244,7 +245,9 @@ void main() {
 }
 )";
 
-// A light at the eye: full colour where the surface faces the viewer.
+// A light at the eye: full colour where the surface faces the viewer. Both
+// sides are lit, so a document's mesh whose normals point inwards still
+// shows its shape.
 constexpr const char* kFragmentShader = R"(#version 330 core
 in vec3 v_normal;
 in vec3 v_colour;
@@ -252,7 +255,7 @@ uniform vec3 to_eye;
 uniform vec3 ambient;
 out vec4 frag;
 void main() {
-  float lit = max(dot(normalize(v_normal), to_eye), 0.0);
+  float lit = abs(dot(normalize(v_normal), to_eye));
   frag = vec4(v_colour * (ambient + (vec3(1.0) - ambient) * lit), 1.0);
 }
 )";
@@ -407,7 +410,8 @@ Result<Image> SkeletonRenderer::ReadPixels(int width, int height) const {
   return out;
 }
 
-Result<Figure> BuildFigure(const Skeleton& skeleton, const Pose& pose, const RenderStyle& style) {
+Result<Figure> BuildFigure(const Skeleton& skeleton, const Pose& pose, const RenderStyle& style,
+                           const FigureMeshes* meshes) {
   const size_t n = static_cast<size_t>(skeleton.num_joints());
   std::vector<Transform> models(n), rest_models(n);
   if (!LocalToModel(skeleton, pose, models)) {
@@ -428,6 +432,10 @@ Result<Figure> BuildFigure(const Skeleton& skeleton, const Pose& pose, const Ren
   Figure figure;
   figure.rest = BuildSkeletonMesh(skeleton, rest_models, style, size);
   figure.posed = BuildSkeletonMesh(skeleton, models, style, size);
+  if (meshes != nullptr) {
+    AppendPosedMeshes(*meshes, rest_models, rest_models, style.mesh, &figure.rest);
+    AppendPosedMeshes(*meshes, rest_models, models, style.mesh, &figure.posed);
+  }
   return figure;
 }
 
@@ -438,7 +446,7 @@ Camera FigureCamera(const Figure& figure, View view, int width_px, int height_px
 
 Result<Rendering> RenderPose(const Skeleton& skeleton, const Pose& pose,
                              const RenderOptions& options) {
-  auto figure = BuildFigure(skeleton, pose, options.style);
+  auto figure = BuildFigure(skeleton, pose, options.style, options.meshes);
   if (!figure) return Fail(figure.error());
   auto context = OsMesaContext::Create(options.width, options.height);
   if (!context) return Fail(context.error());

@@ -13,6 +13,9 @@
 // where Camera::Project puts it, so a touch on the screen and the pixel
 // under it agree.
 //
+// A document's meshes (gui/figure_meshes.h) can join the figure, posed
+// with it, in one wood colour.
+//
 // Thread safety: a SkeletonRenderer belongs to the context it was created
 // with, which must be current on the calling thread for every call,
 // including the destructor.
@@ -53,6 +56,7 @@ struct RenderStyle {
   Colour centre{0.62f, 0.62f, 0.60f};
   Colour left{0.20f, 0.45f, 0.85f};
   Colour right{0.90f, 0.45f, 0.15f};
+  Colour mesh{0.80f, 0.66f, 0.47f};  // a document's meshes (gui/figure_meshes.h): wood
   // Radii as shares of the figure's size (the diagonal of the box that
   // holds its joints), so any skeleton looks alike at any scale.
   double joint_radius_share = 0.014;
@@ -124,7 +128,10 @@ struct Figure {
   SkeletonMesh rest;
   SkeletonMesh posed;
 };
-Result<Figure> BuildFigure(const Skeleton& skeleton, const Pose& pose, const RenderStyle& style);
+// With `meshes` (bound to `skeleton`), their posed triangles join both.
+struct FigureMeshes;
+Result<Figure> BuildFigure(const Skeleton& skeleton, const Pose& pose, const RenderStyle& style,
+                           const FigureMeshes* meshes = nullptr);
 
 // ViewCamera of `view` framing both meshes of `figure`.
 Camera FigureCamera(const Figure& figure, View view, int width_px, int height_px);
@@ -137,6 +144,9 @@ struct RenderOptions {
   int width = 800;
   int height = 600;
   RenderStyle style;
+  // A document's meshes, bound to the skeleton (gui/figure_meshes.h), or
+  // none: the stick figure alone. Borrowed for the call.
+  const FigureMeshes* meshes = nullptr;
 };
 struct Rendering {
   Image image;

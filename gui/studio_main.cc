@@ -20,7 +20,9 @@
 #include <vector>
 
 #include "cli/common.h"
+#include "core/formats/collada_geometry.h"
 #include "core/io/file.h"
+#include "gui/figure_meshes.h"
 #include "gui/glfw_window.h"
 #include "gui/image.h"
 #include "gui/skeleton_renderer.h"
@@ -123,6 +125,17 @@ int Run(const Options& options) {
     return 1;
   }
   StudioModel model(std::move(*skeleton));
+  // A COLLADA skeleton's meshes, as `posebridge render` draws them.
+  if (options.skeleton != "default" && !cli::EndsWithNoCase(options.skeleton, ".zae")) {
+    ColladaSkeleton collada;
+    auto geometry = LoadColladaGeometry(options.skeleton, {}, {}, &collada);
+    if (!geometry) {
+      std::cerr << "posebridge-studio: " << geometry.error().ToString()
+                << "; showing the skeleton without meshes\n";
+    } else if (!geometry->meshes.empty()) {
+      model.SetMeshes(BindFigureMeshes(std::move(*geometry), collada, model.skeleton()));
+    }
+  }
   if (!options.anvil.empty()) {
     if (auto opened = model.Open(options.anvil); !opened) {
       std::cerr << "posebridge-studio: " << opened.error().ToString() << '\n';
@@ -203,7 +216,7 @@ int Run(const Options& options) {
     if (panels) Panels(model, w, h);
     ImGui::Render();
 
-    auto figure = BuildFigure(model.skeleton(), model.pose(), style);
+    auto figure = BuildFigure(model.skeleton(), model.pose(), style, model.meshes());
     if (!figure) {
       std::cerr << "posebridge-studio: " << figure.error().ToString() << '\n';
       status = 1;

@@ -97,7 +97,7 @@ void StudioModel::UpdatePose() {
 
 void StudioModel::SetView(View view, int width, int height) {
   view_ = view;
-  auto figure = BuildFigure(skeleton_, pose_, RenderStyle{});
+  auto figure = BuildFigure(skeleton_, pose_, RenderStyle{}, meshes());
   if (figure) camera_ = FigureCamera(*figure, view, std::max(width, 1), std::max(height, 1));
 }
 

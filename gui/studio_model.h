@@ -19,6 +19,7 @@
 #include "core/result.h"
 #include "core/skeleton/skeleton.h"
 #include "core/view/camera.h"
+#include "gui/figure_meshes.h"
 #include "gui/skeleton_renderer.h"
 
 namespace pb::gui {
@@ -43,6 +44,10 @@ class StudioModel {
   Result<void> Open(const std::string& anvil_path);
 
   const Skeleton& skeleton() const { return skeleton_; }
+  // A COLLADA skeleton's meshes, bound to skeleton() (gui/figure_meshes.h),
+  // drawn posed with it; null for none.
+  void SetMeshes(std::optional<FigureMeshes> meshes) { meshes_ = std::move(meshes); }
+  const FigureMeshes* meshes() const { return meshes_ ? &*meshes_ : nullptr; }
   const std::string& path() const { return path_; }
   const std::vector<PoseElement>& elements() const { return elements_; }
   // The selected element (index into elements()), or nullopt.
@@ -85,6 +90,7 @@ class StudioModel {
   void UpdatePose();
 
   Skeleton skeleton_;
+  std::optional<FigureMeshes> meshes_;
   std::string path_;
   std::vector<PoseElement> elements_;
   std::vector<KeyPoseTrack> tracks_;  // per element

@@ -138,5 +138,35 @@ TEST(CliRender, BadPoseFilesNameTheFileAndLineAndKeepTheOldImage) {
   EXPECT_EQ(Load(out).width, 4);  // untouched
 }
 
+TEST(CliRender, AColladaSkeletonBringsItsMeshesUnlessToldNot) {
+  const std::string dir = testing::TempDir("cli-render-meshes");
+  const std::string puppet = testing::SourcePath("tests/data/render/wooden-puppet.dae");
+  ASSERT_TRUE(WriteFileAtomic(dir + "/rest.jsonl", "{\"joints\":{}}\n").has_value());
+  RunResult r = RunCli({"render", "--pose", dir + "/rest.jsonl", "--skeleton", puppet, "--size",
+                        "200x200", "-o", dir + "/with.png"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  r = RunCli({"render", "--pose", dir + "/rest.jsonl", "--skeleton", puppet, "--no-meshes",
+              "--size", "200x200", "-o", dir + "/without.png"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const gui::Image with = Load(dir + "/with.png"), without = Load(dir + "/without.png");
+  auto d = gui::CompareImages(with, without, 8);
+  ASSERT_TRUE(d.has_value());
+  EXPECT_GT(d->share_over_tolerance, 0.02);  // the squares
+  // Meshes that do not read cost the meshes only, with a note that says
+  // where: the skeleton reads without the geometry library.
+  std::string broken = *ReadFile(puppet);
+  const size_t at = broken.find("<p>0 1 2 0 2 3</p>");
+  ASSERT_NE(at, std::string::npos);
+  broken.replace(at, 18, "<p>0 1 2 0 2 9</p>");
+  ASSERT_TRUE(WriteFileAtomic(dir + "/broken.dae", broken).has_value());
+  r = RunCli({"render", "--pose", dir + "/rest.jsonl", "--skeleton", dir + "/broken.dae", "--size",
+              "200x200", "-o", dir + "/broken.png"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find(dir + "/broken.dae:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("drawing the skeleton without meshes"), std::string::npos) << r.err;
+  EXPECT_EQ(Load(dir + "/broken.png").rgba, without.rgba);
+}
+
 }  // namespace
 }  // namespace pb
