@@ -47,36 +47,13 @@ The pose is either
                or skinned), unless --no-meshes
 --view         front (default; the eye on +Z), side (from the figure's
                left, +X) or top (from above); orthographic, framed to hold
-               the pose and the rest pose, so one skeleton's images share a
-               scale
+               the pose and the rest pose (poses within the rest pose's box
+               share its scale; one that reaches out widens the frame)
 --size         image size in pixels, default 800x600, each side 1 to 8192
 -o             the PNG file, replaced atomically
 )";
 
 #ifdef PB_HAVE_RENDER
-
-Result<std::pair<int, int>> ParseSize(const std::string& text) {
-  const size_t x = text.find('x');
-  const auto bad = [&text] {
-    return Fail(ErrorCode::kInvalidArgument,
-                "--size wants WIDTHxHEIGHT in pixels, e.g. 800x600, not '" + text + "'");
-  };
-  if (x == std::string::npos || x == 0 || x + 1 >= text.size()) return bad();
-  int w = 0, h = 0;
-  for (size_t i = 0; i < text.size(); ++i) {
-    if (i == x) continue;
-    if (text[i] < '0' || text[i] > '9') return bad();
-    int& side = i < x ? w : h;
-    // Past the limit, the side stays past it (and never overflows).
-    side = std::min(10 * side + (text[i] - '0'), gui::OsMesaContext::kMaxSide + 1);
-  }
-  if (w < 1 || h < 1 || w > gui::OsMesaContext::kMaxSide || h > gui::OsMesaContext::kMaxSide) {
-    return Fail(ErrorCode::kInvalidArgument, "--size " + text + ": each side must be 1 to " +
-                                                 std::to_string(gui::OsMesaContext::kMaxSide) +
-                                                 " pixels");
-  }
-  return std::make_pair(w, h);
-}
 
 Error LineError(const std::string& file, int64_t line, std::string message) {
   return Error{ErrorCode::kParse, std::move(message), file, line, 0, -1, {}};
@@ -136,7 +113,7 @@ int CmdRender(const std::vector<std::string>& argv, std::ostream& out, std::ostr
   if (!view) return Usage(err, "render", "--view: " + view.error().message);
   options.view = *view;
   if (auto size = args->Get("--size")) {
-    auto wh = ParseSize(*size);
+    auto wh = ParseImageSize(*size, 1, gui::OsMesaContext::kMaxSide);
     if (!wh) return Usage(err, "render", wh.error().message);
     options.width = wh->first;
     options.height = wh->second;

@@ -28,6 +28,29 @@ void OnSignal(int) { g_stop.store(true); }
 
 }  // namespace
 
+Result<std::pair<int, int>> ParseImageSize(const std::string& text, int min_side, int max_side) {
+  const size_t x = text.find('x');
+  const auto bad = [&text] {
+    return Fail(ErrorCode::kInvalidArgument,
+                "--size wants WIDTHxHEIGHT in pixels, e.g. 800x600, not '" + text + "'");
+  };
+  if (x == std::string::npos || x == 0 || x + 1 >= text.size()) return bad();
+  int w = 0, h = 0;
+  for (size_t i = 0; i < text.size(); ++i) {
+    if (i == x) continue;
+    if (text[i] < '0' || text[i] > '9') return bad();
+    int& side = i < x ? w : h;
+    // Past the limit, the side stays past it (and never overflows).
+    side = std::min(10 * side + (text[i] - '0'), max_side + 1);
+  }
+  if (w < min_side || h < min_side || w > max_side || h > max_side) {
+    return Fail(ErrorCode::kInvalidArgument, "--size " + text + ": each side must be " +
+                                                 std::to_string(min_side) + " to " +
+                                                 std::to_string(max_side) + " pixels");
+  }
+  return std::make_pair(w, h);
+}
+
 bool EndsWithNoCase(std::string_view s, std::string_view suffix) {
   if (s.size() < suffix.size()) return false;
   for (size_t i = 0; i < suffix.size(); ++i) {
@@ -164,6 +187,10 @@ Result<Loaded> LoadKeys(const Args& args) {
 
 namespace {
 
+// Farther than this from the origin, a root position is a mistake (a lab,
+// not a planet), and floats would draw it as noise.
+constexpr double kMaxPoseLineDistanceM = 1e6;
+
 tl::unexpected<Error> PoseLineError(std::string message) {
   return Fail(ErrorCode::kParse, std::move(message));
 }
@@ -191,10 +218,11 @@ Result<Pose> ParsePoseLine(std::string_view text, const Skeleton& skeleton) {
     }
     Quat q(value[0].get<double>(), value[1].get<double>(), value[2].get<double>(),
            value[3].get<double>());  // Eigen's (w, x, y, z) constructor
-    const double norm = q.norm();
-    if (!std::isfinite(norm) || norm < 1e-9) {
-      return PoseLineError("joint '" + name + "': not a rotation (zero or not finite)");
-    }
+    // Scaled by the largest component first, so that neither 1e200 nor
+    // 1e-170 over- or underflows the norm.
+    const double largest = q.coeffs().cwiseAbs().maxCoeff();
+    if (!(largest > 0.0)) return PoseLineError("joint '" + name + "': a zero rotation");
+    q.coeffs() /= largest;
     q.normalize();
     pose.local_rotations[static_cast<size_t>(*joint)] = q;
   }
@@ -208,8 +236,10 @@ Result<Pose> ParsePoseLine(std::string_view text, const Skeleton& skeleton) {
         return PoseLineError("position of '" + skeleton.name(0) + "': want [x,y,z] in metres");
       }
       const Vec3 p((*root)[0].get<double>(), (*root)[1].get<double>(), (*root)[2].get<double>());
-      if (!p.allFinite()) {
-        return PoseLineError("position of '" + skeleton.name(0) + "' is not finite");
+      if (!(p.cwiseAbs().maxCoeff() <= kMaxPoseLineDistanceM)) {
+        return PoseLineError("position of '" + skeleton.name(0) + "' is beyond " +
+                             std::to_string(static_cast<int64_t>(kMaxPoseLineDistanceM)) +
+                             " m of the origin");
       }
       pose.root_translation_m = p;
     }

@@ -27,6 +27,10 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailure = 1;
 inline constexpr int kExitUsage = 2;
 
+// "WIDTHxHEIGHT" in pixels, each side in [min_side, max_side]; fails
+// (kInvalidArgument) with a message for a --size option.
+Result<std::pair<int, int>> ParseImageSize(const std::string& text, int min_side, int max_side);
+
 // Whether `s` ends with `suffix` (lower case), ignoring the case of `s`.
 bool EndsWithNoCase(std::string_view s, std::string_view suffix);
 
@@ -68,9 +72,10 @@ Json PoseLine(const Skeleton& skeleton, const Pose& pose, double t_s, int64_t fr
 // The pose of one such line, for `skeleton`: "joints" (required; a joint it
 // does not name keeps its rest rotation; each [w,x,y,z] is normalised and
 // must not be zero) and, when given, "positions" of the first root joint
-// (the pose's root translation). Fails (kParse, no location: the caller
-// knows the file and line) on anything else: not a JSON object, a joint the
-// skeleton lacks, a value that is not 4 (3) finite numbers.
+// (the pose's root translation, within 1e6 m of the origin). Fails (kParse,
+// no location: the caller knows the file and line) on anything else: not a
+// JSON object, a joint the skeleton lacks, a value that is not 4 (3)
+// numbers, a zero rotation.
 Result<Pose> ParsePoseLine(std::string_view text, const Skeleton& skeleton);
 
 // Writes `json` on one line.

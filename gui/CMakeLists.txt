@@ -22,22 +22,23 @@ pkg_check_modules(GLFW IMPORTED_TARGET glfw3)
 pkg_check_modules(IMGUI IMPORTED_TARGET imgui)
 set(PB_IMGUI_BACKENDS /usr/share/doc/libimgui-dev/examples/backends CACHE PATH
     "Dear ImGui's backend sources (Debian: libimgui-dev)")
-find_package(OpenGL COMPONENTS OpenGL)
 find_path(PB_IMGUI_BACKEND_HEADERS imgui_impl_glfw.h PATH_SUFFIXES imgui/backends)
-if(GLFW_FOUND AND IMGUI_FOUND AND OpenGL_OpenGL_FOUND AND PB_IMGUI_BACKEND_HEADERS AND
+if(GLFW_FOUND AND IMGUI_FOUND AND PB_IMGUI_BACKEND_HEADERS AND
    EXISTS ${PB_IMGUI_BACKENDS}/imgui_impl_glfw.cpp)
   add_library(pb_imgui_backends STATIC
     ${PB_IMGUI_BACKENDS}/imgui_impl_glfw.cpp
     ${PB_IMGUI_BACKENDS}/imgui_impl_opengl3.cpp)
-  target_link_libraries(pb_imgui_backends PUBLIC PkgConfig::IMGUI PkgConfig::GLFW OpenGL::GL)
+  target_link_libraries(pb_imgui_backends PUBLIC PkgConfig::IMGUI PkgConfig::GLFW)
   # Not the backend's own GL loader, which writes past its table in ImGui
-  # 1.86 (gui/imgui_gl.h): libGL's exported functions.
-  target_compile_definitions(pb_imgui_backends PRIVATE IMGUI_IMPL_OPENGL_LOADER_CUSTOM)
+  # 1.86, nor the gl* symbols of the link line (libOSMesa's among them):
+  # the window context's entry points (gui/imgui_gl.h, gui/imgui_gl.cc).
+  target_compile_definitions(pb_imgui_backends PRIVATE IMGUI_IMPL_OPENGL_LOADER_CUSTOM
+                                                       PB_IMGUI_GL_REDIRECT)
   target_compile_options(pb_imgui_backends PRIVATE
     -include ${CMAKE_CURRENT_SOURCE_DIR}/imgui_gl.h)
   target_include_directories(pb_imgui_backends PUBLIC ${PB_IMGUI_BACKEND_HEADERS})
   target_compile_options(pb_imgui_backends PRIVATE -w)
-  add_executable(posebridge-studio studio_main.cc glfw_window.cc)
+  add_executable(posebridge-studio studio_main.cc glfw_window.cc imgui_gl.cc)
   target_link_libraries(posebridge-studio PRIVATE pb_gui pb_cli pb_imgui_backends)
   pb_target_defaults(posebridge-studio)
   set(PB_HAVE_STUDIO ON PARENT_SCOPE)

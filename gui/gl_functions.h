@@ -3,8 +3,9 @@
 //
 // The renderer links no OpenGL library: an OSMesa context
 // (gui/osmesa_context.h) and a GLFW window each hand out their own entry
-// points (OSMesaGetProcAddress, glfwGetProcAddress), and mixing libGL with
-// libOSMesa in one process is not safe. GlFunctions::Load asks a loader for
+// points (OSMesaGetProcAddress, glfwGetProcAddress). A call to an exported
+// gl* symbol would go to whichever library the link line names first
+// (libOSMesa exports them too), not to the current context. GlFunctions::Load asks a loader for
 // every function below and fails, naming the first missing one, when the
 // context lacks any: the renderer needs OpenGL 3.3 (shaders, vertex arrays).
 //

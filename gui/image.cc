@@ -80,11 +80,11 @@ Result<Image> DecodePng(std::string_view bytes, const std::string& file_for_erro
     return fail("not a PNG libpng reads: " + message);
   }
   png.format = PNG_FORMAT_RGBA;
-  constexpr png_uint_32 kMaxSide = 1u << 15;  // 32768: 4 GiB of RGBA at most
+  constexpr png_uint_32 kMaxSide = 8192;  // what the renderer makes: 256 MiB of RGBA at most
   if (png.width == 0 || png.height == 0 || png.width > kMaxSide || png.height > kMaxSide) {
     png_image_free(&png);
     return fail("a PNG of " + std::to_string(png.width) + " x " + std::to_string(png.height) +
-                " pixels (this reader takes 1 to 32768 on a side)");
+                " pixels (this reader takes 1 to 8192 on a side)");
   }
   Image image(static_cast<int>(png.width), static_cast<int>(png.height));
   if (!png_image_finish_read(&png, nullptr, image.rgba.data(), 0, nullptr)) {

@@ -6,7 +6,7 @@
 //
 // PNG goes through libpng. EncodePng writes 8-bit RGBA, non-interlaced;
 // DecodePng reads any PNG libpng reads (palette, grey, 16-bit, with or
-// without alpha) into RGBA. Errors name the file and what libpng said.
+// without alpha) of up to 8192 pixels a side into RGBA. Errors name the file and what libpng said.
 // SavePng is atomic (core/io/file.h): the old file stays until the new one
 // is complete.
 //

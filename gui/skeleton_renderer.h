@@ -138,7 +138,8 @@ Camera FigureCamera(const Figure& figure, View view, int width_px, int height_px
 
 // Everything at once, offscreen (an OSMesa context of its own): `pose` of
 // `skeleton` in `view`, framed to hold both the pose and the rest pose (so
-// images of one skeleton's poses share a scale).
+// poses within the rest pose's box share its scale and centre; one that
+// reaches out of it widens the frame rather than being cut off).
 struct RenderOptions {
   View view = View::kFront;
   int width = 800;

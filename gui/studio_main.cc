@@ -7,6 +7,10 @@
 // --script runs one action a line, one per frame, instead of waiting for
 // the mouse (gui/studio_model.h lists them): how the tests drive the studio
 // under Xvfb and take screenshots.
+// The GL declarations come from gui/imgui_gl.h (with prototypes, for the
+// types of its table), so GLFW includes none of its own.
+#include "gui/imgui_gl.h"
+#define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
 #include <imgui.h>
 #include <imgui_impl_glfw.h>
@@ -55,16 +59,6 @@ struct Options {
 int UsageError(const std::string& message) {
   std::cerr << "posebridge-studio: " << message << " (see: posebridge-studio --help)\n";
   return 2;
-}
-
-std::optional<std::pair<int, int>> ParseSize(const std::string& s) {
-  int w = 0, h = 0;
-  char x = 0, rest = 0;
-  if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &rest) != 3 || x != 'x' || w < 64 || h < 64 ||
-      w > 8192 || h > 8192) {
-    return std::nullopt;
-  }
-  return std::make_pair(w, h);
 }
 
 const char* kInterpolations[] = {"slerp", "nlerp", "spline"};
@@ -168,6 +162,10 @@ int Run(const Options& options) {
     std::cerr << "posebridge-studio: " << renderer.error().ToString() << '\n';
     return 1;
   }
+  if (const char* missing = LoadImguiGl(glfwGetProcAddress)) {
+    std::cerr << "posebridge-studio: the window's OpenGL context lacks " << missing << '\n';
+    return 1;
+  }
   IMGUI_CHECKVERSION();
   ImGui::CreateContext();
   ImGuiIO& io = ImGui::GetIO();
@@ -180,6 +178,7 @@ int Run(const Options& options) {
   const RenderStyle style;
   bool panels = true;
   size_t next = 0;
+  bool warmed_up = false;
   int status = 0;
   bool quit = false;
   while (!quit && !(*window)->ShouldClose()) {
@@ -187,7 +186,10 @@ int Run(const Options& options) {
     const int w = (*window)->width(), h = (*window)->height();
     model.Resize(w, h);
     std::optional<std::string> screenshot;
-    if (scripted) {
+    // The script starts on the second frame: ImGui lays a window out on its
+    // first frame and shows it from the next, so the first action already
+    // sees the panel.
+    if (scripted && warmed_up) {
       if (next == script.size()) break;
       const StudioAction& a = script[next++];
       if (a.kind == StudioAction::Kind::kQuit) break;
@@ -199,9 +201,10 @@ int Run(const Options& options) {
         status = 1;
         break;
       }
-    } else {
+    } else if (!scripted) {
       model.Advance(static_cast<double>(io.DeltaTime));
     }
+    warmed_up = true;
 
     ImGui_ImplOpenGL3_NewFrame();
     ImGui_ImplGlfw_NewFrame();
@@ -268,9 +271,8 @@ int main(int argc, char** argv) {
     } else if (a == "--size") {
       std::string s;
       if (!value(&s)) return pb::gui::UsageError("--size needs WxH");
-      const auto wh = pb::gui::ParseSize(s);
-      if (!wh)
-        return pb::gui::UsageError("--size wants WIDTHxHEIGHT, 64 to 8192 each, not '" + s + "'");
+      const auto wh = pb::cli::ParseImageSize(s, 64, 8192);
+      if (!wh) return pb::gui::UsageError(wh.error().message);
       options.width = wh->first;
       options.height = wh->second;
     } else if (!a.empty() && a[0] == '-') {

@@ -49,6 +49,8 @@ Result<void> StudioModel::Select(size_t i) {
   selected_ = i;
   time_s_ = elements_[i].first_key_s;
   UpdatePose();
+  // Framed anew in the current view: another element may stand elsewhere.
+  SetView(view_, static_cast<int>(camera_.width_mm), static_cast<int>(camera_.height_mm));
   return {};
 }
 
@@ -154,11 +156,14 @@ Result<std::vector<StudioAction>> ParseStudioScript(std::string_view text,
     const auto want = [&](size_t n) { return w.size() == n + 1; };
     if (verb == "select") {
       if (!want(2)) return fail("wants TRACK INDEX");
-      const auto i = Number(w[2]);
-      if (!i || *i != std::floor(*i)) return fail("INDEX is not an integer");
+      int64_t index = 0;
+      const auto [stop, ec] = std::from_chars(w[2].data(), w[2].data() + w[2].size(), index);
+      if (ec != std::errc() || stop != w[2].data() + w[2].size()) {
+        return fail("INDEX '" + w[2] + "' is not an integer");
+      }
       a.kind = StudioAction::Kind::kSelect;
       a.text = w[1];
-      a.index = static_cast<int64_t>(*i);
+      a.index = index;
     } else if (verb == "time" || verb == "advance" || verb == "zoom") {
       if (!want(1)) return fail("wants one number");
       const auto v = Number(w[1]);

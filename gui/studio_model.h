@@ -53,7 +53,8 @@ class StudioModel {
   // The selected element (index into elements()), or nullopt.
   std::optional<size_t> selected() const { return selected_; }
 
-  // Selects elements()[i] and moves the time to its first key.
+  // Selects elements()[i], moves the time to its first key, and frames it
+  // in the current view (as SetView).
   Result<void> Select(size_t i);
   // Selects the element `index` of `track`.
   Result<void> Select(const std::string& track, int64_t index);

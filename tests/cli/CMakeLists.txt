@@ -8,5 +8,6 @@ pb_add_test(cli_blender_test SOURCES cli_blender_test.cc LIBS pb_cli LABELS blen
 pb_add_test(cli_calibrate_test SOURCES cli_calibrate_test.cc LIBS pb_cli LABELS replay)
 pb_add_test(cli_tuio_test SOURCES cli_tuio_test.cc LIBS pb_cli PkgConfig::LIBLO LABELS replay)
 if(PB_WITH_OSMESA)
+  target_compile_definitions(cli_test PRIVATE PB_HAVE_RENDER)
   pb_add_test(cli_render_test SOURCES cli_render_test.cc LIBS pb_cli pb_gui LABELS render)
 endif()

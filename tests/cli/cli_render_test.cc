@@ -2,11 +2,14 @@
 // options and inputs get clear errors without touching the output.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "cli/common.h"
 #include "core/io/file.h"
+#include "core/skeleton/default_humanoid.h"
 #include "gui/image.h"
 #include "tests/helpers/run_cli.h"
 #include "tests/helpers/test_data.h"
@@ -112,7 +115,7 @@ TEST(CliRender, BadPoseFilesNameTheFileAndLineAndKeepTheOldImage) {
       {"{\"joints\":{}}\nnot json\n", ":2: not a JSON object"},
       {"{\"joints\":{\"tail\":[1,0,0,0]}}\n", ":1: joint 'tail' is not in the skeleton"},
       {"{\"joints\":{\"l_elbow\":[1,0,0]}}\n", ":1: joint 'l_elbow': want [w,x,y,z]"},
-      {"{\"joints\":{\"l_elbow\":[0,0,0,0]}}\n", ":1: joint 'l_elbow': not a rotation"},
+      {"{\"joints\":{\"l_elbow\":[0,0,0,0]}}\n", ":1: joint 'l_elbow': a zero rotation"},
       {"{\"t\":0}\n", ":1: the line has no \"joints\" object"},
       {"{\"joints\":{},\"positions\":{\"pelvis_root\":[0,\"a\",0]}}\n",
        ":1: position of 'pelvis_root': want [x,y,z]"},
@@ -136,6 +139,31 @@ TEST(CliRender, BadPoseFilesNameTheFileAndLineAndKeepTheOldImage) {
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("nope"), std::string::npos) << r.err;
   EXPECT_EQ(Load(out).width, 4);  // untouched
+}
+
+TEST(ParsePoseLine, NormalisesAnyNonZeroQuaternionAndBoundsTheRoot) {
+  const Skeleton s = DefaultHumanoid();
+  const int elbow = *s.FindJoint("l_elbow");
+  // Components that would over- or underflow a plain norm.
+  auto big = cli::ParsePoseLine(R"({"joints":{"l_elbow":[1e200,1e200,0,0]}})", s);
+  ASSERT_TRUE(big.has_value()) << big.error().message;
+  EXPECT_NEAR(big->local_rotations[static_cast<size_t>(elbow)].w(), std::sqrt(0.5), 1e-15);
+  EXPECT_NEAR(big->local_rotations[static_cast<size_t>(elbow)].x(), std::sqrt(0.5), 1e-15);
+  auto tiny = cli::ParsePoseLine(R"({"joints":{"l_elbow":[1e-170,0,0,0]}})", s);
+  ASSERT_TRUE(tiny.has_value()) << tiny.error().message;
+  EXPECT_EQ(tiny->local_rotations[static_cast<size_t>(elbow)].w(), 1.0);
+  // Joints the line leaves out keep their rest rotation; integers are numbers.
+  auto rest = cli::ParsePoseLine(
+      R"({"joints":{"l_elbow":[1,0,0,0]},"positions":{"pelvis_root":[0,1,2]}})", s);
+  ASSERT_TRUE(rest.has_value()) << rest.error().message;
+  EXPECT_EQ(rest->root_translation_m, Vec3(0, 1, 2));
+  EXPECT_EQ(rest->local_rotations, Pose::Rest(s).local_rotations);
+  auto far = cli::ParsePoseLine(R"({"joints":{},"positions":{"pelvis_root":[2e6,0,0]}})", s);
+  ASSERT_FALSE(far.has_value());
+  EXPECT_EQ(far.error().message, "position of 'pelvis_root' is beyond 1000000 m of the origin");
+  auto zero = cli::ParsePoseLine(R"({"joints":{"l_elbow":[0,0,0,0]}})", s);
+  ASSERT_FALSE(zero.has_value());
+  EXPECT_EQ(zero.error().message, "joint 'l_elbow': a zero rotation");
 }
 
 TEST(CliRender, AColladaSkeletonBringsItsMeshesUnlessToldNot) {

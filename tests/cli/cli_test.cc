@@ -601,6 +601,17 @@ TEST(CliErrors, BadInputGetsOneClearLineAndANonZeroExit) {
   }
 }
 
+#ifndef PB_HAVE_RENDER
+// Built without OSMesa or libpng: render says so (tests/cli/cli_render_test.cc
+// covers the command where it is built).
+TEST(CliRender, ABuildWithoutTheRendererSaysSo) {
+  const RunResult r = RunCli({"render", "--pose", "p.jsonl", "-o", "/tmp/pb-never.png"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("built without OSMesa"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists("/tmp/pb-never.png"));
+}
+#endif
+
 TEST(CliErrors, AReplayOfACorruptFileNamesTheLine) {
   const std::string dir = testing::TempDir("cli-corrupt");
   std::string text = *ReadFile(kExample);

@@ -54,6 +54,15 @@ TEST(StudioModel, ListsTheElementsWithKeyPosesAndPlaysOneBack) {
   model.Advance(0.3);
   EXPECT_NEAR(model.time_s(), e.first_key_s + 0.2, 1e-9);
 
+  // Selecting frames the element's first key in the current view.
+  ASSERT_TRUE(model.Select(size_t{1}).has_value());
+  auto first = BuildFigure(model.skeleton(), model.pose(), RenderStyle{});
+  ASSERT_TRUE(first.has_value());
+  const Camera framed =
+      FigureCamera(*first, model.view(), static_cast<int>(model.camera().width_mm),
+                   static_cast<int>(model.camera().height_mm));
+  EXPECT_EQ(model.camera().target_m, framed.target_m);
+  EXPECT_EQ(model.camera().ortho_height_m, framed.ortho_height_m);
   EXPECT_TRUE(model.Select(e.track, e.index).has_value());
   EXPECT_FALSE(model.Select("gesture", 99).has_value());
   EXPECT_FALSE(model.Select(size_t{99}).has_value());
@@ -110,7 +119,9 @@ TEST(StudioScript, ReadsEveryActionAndNamesTheLineOfABadOne) {
   const std::vector<std::pair<std::string, std::string>> bad = {
       {"time\n", "s.txt:1: 'time': wants one number"},
       {"\n\ntime soon\n", "s.txt:3: 'time': 'soon' is not a finite number"},
-      {"select gesture 1.5\n", "INDEX is not an integer"},
+      {"select gesture 1.5\n", "INDEX '1.5' is not an integer"},
+      {"select gesture 1e300\n", "INDEX '1e300' is not an integer"},
+      {"select gesture 99999999999999999999\n", "is not an integer"},
       {"view back\n", "unknown view 'back'"},
       {"zoom 0\n", "the factor must be > 0"},
       {"jump\n", "s.txt:1: unknown action 'jump'"},
@@ -164,8 +175,8 @@ TEST(StudioUnderXvfb, AScriptedScreenshotShowsWhatRenderDraws) {
   if (xvfb_run.empty()) GTEST_SKIP() << "xvfb-run is not installed (apt install xvfb xauth)";
   const std::string dir = testing::TempDir("studio-xvfb");
   const std::string script = dir + "/script.txt";
-  ASSERT_TRUE(WriteFileAtomic(script, "select gesture 0\ntime 1.44\nscreenshot " + dir +
-                                          "/panels.png\npanels off\nview front\nscreenshot " + dir +
+  ASSERT_TRUE(WriteFileAtomic(script, "select gesture 0\ntime 1.44\nview front\nscreenshot " + dir +
+                                          "/panels.png\npanels off\nscreenshot " + dir +
                                           "/figure.png\nquit\n")
                   .has_value());
   const std::string studio = StudioPath();
@@ -191,11 +202,20 @@ TEST(StudioUnderXvfb, AScriptedScreenshotShowsWhatRenderDraws) {
   auto d = CompareImages(*figure, want->image, 8);
   ASSERT_TRUE(d.has_value());
   EXPECT_LE(d->share_over_tolerance, 0.01) << "max difference " << d->max_channel_difference;
-  // With the panels, the top left holds them, not the background.
+  // The same frame with the panel: it differs from the bare figure only
+  // where the panel is, at the top left (from the first scripted frame on).
   auto panels = LoadPng(dir + "/panels.png");
   ASSERT_TRUE(panels.has_value());
-  auto dp = CompareImages(*panels, want->image, 8);
-  EXPECT_GT(dp->share_over_tolerance, 0.05);
+  int changed = 0, outside = 0;
+  for (int y = 0; y < 480; ++y) {
+    for (int x = 0; x < 640; ++x) {
+      if (panels->At(x, y) == figure->At(x, y)) continue;
+      ++changed;
+      if (x > 400 || y > 250) ++outside;
+    }
+  }
+  EXPECT_GT(changed, 20000);  // a 360-pixel-wide panel
+  EXPECT_EQ(outside, 0);
 }
 #endif
 
