@@ -32,20 +32,7 @@ namespace {
 Eigen::Matrix4d Matrix(const Transform& t) { return t.ToMatrix(); }
 
 void Push(const Eigen::Vector3d& p, const Eigen::Vector3d& n, const Colour& c, SkeletonMesh* out) {
-  const Eigen::Vector3d unit =
-      n.norm() > 1e-12 ? Eigen::Vector3d(n.normalized()) : Eigen::Vector3d::UnitY();
-  const float v[SkeletonMesh::kFloatsPerVertex] = {static_cast<float>(p.x()),
-                                                   static_cast<float>(p.y()),
-                                                   static_cast<float>(p.z()),
-                                                   static_cast<float>(unit.x()),
-                                                   static_cast<float>(unit.y()),
-                                                   static_cast<float>(unit.z()),
-                                                   c.r,
-                                                   c.g,
-                                                   c.b};
-  out->vertices.insert(out->vertices.end(), v, v + SkeletonMesh::kFloatsPerVertex);
-  out->lo_m = out->lo_m.cwiseMin(p);
-  out->hi_m = out->hi_m.cwiseMax(p);
+  out->Add(p, n.norm() > 1e-12 ? Eigen::Vector3d(n.normalized()) : Eigen::Vector3d::UnitY(), c);
 }
 
 }  // namespace

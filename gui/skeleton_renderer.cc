@@ -59,6 +59,22 @@ int JointSide(std::string_view name) {
   return 0;
 }
 
+void SkeletonMesh::Add(const Eigen::Vector3d& position_m, const Eigen::Vector3d& normal,
+                       const Colour& c) {
+  const std::array<float, kFloatsPerVertex> v = {static_cast<float>(position_m.x()),
+                                                 static_cast<float>(position_m.y()),
+                                                 static_cast<float>(position_m.z()),
+                                                 static_cast<float>(normal.x()),
+                                                 static_cast<float>(normal.y()),
+                                                 static_cast<float>(normal.z()),
+                                                 c.r,
+                                                 c.g,
+                                                 c.b};
+  vertices.insert(vertices.end(), v.begin(), v.end());
+  lo_m = lo_m.cwiseMin(position_m);
+  hi_m = hi_m.cwiseMax(position_m);
+}
+
 namespace {
 
 constexpr int kCylinderSides = 14;
@@ -66,18 +82,7 @@ constexpr int kSphereRings = 10;
 constexpr int kSphereSegments = 18;
 
 void PushVertex(const Vec3& p, const Vec3& n, const Colour& c, SkeletonMesh* mesh) {
-  const std::array<float, SkeletonMesh::kFloatsPerVertex> v = {static_cast<float>(p.x()),
-                                                               static_cast<float>(p.y()),
-                                                               static_cast<float>(p.z()),
-                                                               static_cast<float>(n.x()),
-                                                               static_cast<float>(n.y()),
-                                                               static_cast<float>(n.z()),
-                                                               c.r,
-                                                               c.g,
-                                                               c.b};
-  mesh->vertices.insert(mesh->vertices.end(), v.begin(), v.end());
-  mesh->lo_m = mesh->lo_m.cwiseMin(p);
-  mesh->hi_m = mesh->hi_m.cwiseMax(p);
+  mesh->Add(p, n, c);
 }
 
 // Any two unit vectors perpendicular to unit `axis` and to each other.

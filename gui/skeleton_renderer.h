@@ -76,6 +76,8 @@ struct SkeletonMesh {
   Eigen::Vector3d lo_m = Eigen::Vector3d::Zero();  // the box that holds every vertex
   Eigen::Vector3d hi_m = Eigen::Vector3d::Zero();
   size_t vertex_count() const { return vertices.size() / kFloatsPerVertex; }
+  // Appends one vertex (`normal` unit length) and widens the box to it.
+  void Add(const Eigen::Vector3d& position_m, const Eigen::Vector3d& normal, const Colour& c);
 };
 
 // The figure of `skeleton` with its model-space joint transforms `models`

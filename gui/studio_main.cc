@@ -180,8 +180,7 @@ int Run(const Options& options) {
   size_t next = 0;
   bool warmed_up = false;
   int status = 0;
-  bool quit = false;
-  while (!quit && !(*window)->ShouldClose()) {
+  while (!(*window)->ShouldClose()) {
     glfwPollEvents();
     const int w = (*window)->width(), h = (*window)->height();
     model.Resize(w, h);
