@@ -415,31 +415,62 @@ Result<Image> SkeletonRenderer::ReadPixels(int width, int height) const {
   return out;
 }
 
-Result<Figure> BuildFigure(const Skeleton& skeleton, const Pose& pose, const RenderStyle& style,
-                           const FigureMeshes* meshes) {
+namespace {
+
+// The pose's and the rest pose's model transforms, and the rest pose's size
+// (the diagonal of its joints' box): what both meshes of a figure need.
+struct FigureFrames {
+  std::vector<Transform> models, rest_models;
+  double size_m = 0.0;
+};
+
+Result<FigureFrames> Frames(const Skeleton& skeleton, const Pose& pose) {
   const size_t n = static_cast<size_t>(skeleton.num_joints());
-  std::vector<Transform> models(n), rest_models(n);
-  if (!LocalToModel(skeleton, pose, models)) {
+  FigureFrames f;
+  f.models.resize(n);
+  f.rest_models.resize(n);
+  if (!LocalToModel(skeleton, pose, f.models)) {
     return Fail(ErrorCode::kInvalidArgument,
                 "the pose has " + std::to_string(pose.local_rotations.size()) +
                     " joint rotations; the skeleton has " + std::to_string(n) + " joints");
   }
-  const Pose rest = Pose::Rest(skeleton);
-  if (!LocalToModel(skeleton, rest, rest_models)) {
+  if (!LocalToModel(skeleton, Pose::Rest(skeleton), f.rest_models)) {
     return Fail(ErrorCode::kInvalidArgument, "the skeleton's rest pose does not fit it");
   }
-  Vec3 lo = rest_models.empty() ? Vec3::Zero() : rest_models[0].translation_m, hi = lo;
-  for (const Transform& m : rest_models) {
+  Vec3 lo = f.rest_models.empty() ? Vec3::Zero() : f.rest_models[0].translation_m, hi = lo;
+  for (const Transform& m : f.rest_models) {
     lo = lo.cwiseMin(m.translation_m);
     hi = hi.cwiseMax(m.translation_m);
   }
-  const double size = (hi - lo).norm();
+  f.size_m = (hi - lo).norm();
+  return f;
+}
+
+SkeletonMesh Posed(const Skeleton& skeleton, const FigureFrames& f, const RenderStyle& style,
+                   const FigureMeshes* meshes) {
+  SkeletonMesh mesh = BuildSkeletonMesh(skeleton, f.models, style, f.size_m);
+  if (meshes != nullptr) AppendPosedMeshes(*meshes, f.rest_models, f.models, style.mesh, &mesh);
+  return mesh;
+}
+
+}  // namespace
+
+Result<SkeletonMesh> BuildPosedMesh(const Skeleton& skeleton, const Pose& pose,
+                                    const RenderStyle& style, const FigureMeshes* meshes) {
+  auto frames = Frames(skeleton, pose);
+  if (!frames) return Fail(frames.error());
+  return Posed(skeleton, *frames, style, meshes);
+}
+
+Result<Figure> BuildFigure(const Skeleton& skeleton, const Pose& pose, const RenderStyle& style,
+                           const FigureMeshes* meshes) {
+  auto frames = Frames(skeleton, pose);
+  if (!frames) return Fail(frames.error());
   Figure figure;
-  figure.rest = BuildSkeletonMesh(skeleton, rest_models, style, size);
-  figure.posed = BuildSkeletonMesh(skeleton, models, style, size);
+  figure.posed = Posed(skeleton, *frames, style, meshes);
+  figure.rest = BuildSkeletonMesh(skeleton, frames->rest_models, style, frames->size_m);
   if (meshes != nullptr) {
-    AppendPosedMeshes(*meshes, rest_models, rest_models, style.mesh, &figure.rest);
-    AppendPosedMeshes(*meshes, rest_models, models, style.mesh, &figure.posed);
+    AppendPosedMeshes(*meshes, frames->rest_models, frames->rest_models, style.mesh, &figure.rest);
   }
   return figure;
 }

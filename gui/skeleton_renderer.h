@@ -135,6 +135,11 @@ struct FigureMeshes;
 Result<Figure> BuildFigure(const Skeleton& skeleton, const Pose& pose, const RenderStyle& style,
                            const FigureMeshes* meshes = nullptr);
 
+// Figure::posed alone, for drawing a frame whose camera is already framed
+// (the studio, every frame): the rest pose's mesh is only for framing.
+Result<SkeletonMesh> BuildPosedMesh(const Skeleton& skeleton, const Pose& pose,
+                                    const RenderStyle& style, const FigureMeshes* meshes = nullptr);
+
 // ViewCamera of `view` framing both meshes of `figure`.
 Camera FigureCamera(const Figure& figure, View view, int width_px, int height_px);
 

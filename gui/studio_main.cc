@@ -218,13 +218,15 @@ int Run(const Options& options) {
     if (panels) Panels(model, w, h);
     ImGui::Render();
 
-    auto figure = BuildFigure(model.skeleton(), model.pose(), style, model.meshes());
-    if (!figure) {
-      std::cerr << "posebridge-studio: " << figure.error().ToString() << '\n';
+    // The pose's mesh only: the camera is framed already (the rest pose's
+    // mesh is for framing, in StudioModel::SetView).
+    auto mesh = BuildPosedMesh(model.skeleton(), model.pose(), style, model.meshes());
+    if (!mesh) {
+      std::cerr << "posebridge-studio: " << mesh.error().ToString() << '\n';
       status = 1;
       break;
     }
-    if (auto drawn = renderer->Draw(figure->posed, model.camera(), style, w, h); !drawn) {
+    if (auto drawn = renderer->Draw(*mesh, model.camera(), style, w, h); !drawn) {
       std::cerr << "posebridge-studio: " << drawn.error().ToString() << '\n';
       status = 1;
       break;

@@ -124,6 +124,21 @@ TEST(BuildSkeletonMesh, HasASpherePerJointAndACylinderPerBone) {
   }
 }
 
+TEST(BuildPosedMesh, IsTheFiguresPosedMeshAlone) {
+  const Skeleton s = DefaultHumanoid();
+  Pose pose = Pose::Rest(s);
+  pose.local_rotations[static_cast<size_t>(*s.FindJoint("r_elbow"))] =
+      Quat(Eigen::AngleAxisd(1.0, Vec3::UnitX()));
+  auto figure = BuildFigure(s, pose, RenderStyle{});
+  auto posed = BuildPosedMesh(s, pose, RenderStyle{});
+  ASSERT_TRUE(figure.has_value() && posed.has_value());
+  EXPECT_EQ(posed->vertices, figure->posed.vertices);
+  EXPECT_EQ(posed->lo_m, figure->posed.lo_m);
+  EXPECT_NE(figure->rest.vertices, figure->posed.vertices);
+  Pose wrong;
+  EXPECT_FALSE(BuildPosedMesh(s, wrong, RenderStyle{}).has_value());
+}
+
 TEST(RenderPose, DrawsEveryJointWhereTheCameraProjectsItInItsSidesColour) {
   const Skeleton s = DefaultHumanoid();
   const Pose rest = Pose::Rest(s);
