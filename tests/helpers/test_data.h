@@ -12,6 +12,10 @@
 #include <filesystem>
 #include <sstream>
 #include <string>
+#include <system_error>
+#include <vector>
+
+#include <unistd.h>
 
 namespace pb::testing {
 
@@ -23,13 +27,39 @@ inline std::string SharedDataPath(const std::string& relative) {
   return std::string(PB_SHARED_DATA) + "/" + relative;
 }
 
-// A fresh, empty directory for one test's outputs.
+// The directories TempDir made in this process. They are removed at exit
+// when every test passed, and kept for a look when one failed.
+class TempDirs {
+ public:
+  static TempDirs& Get() {
+    static TempDirs dirs;
+    return dirs;
+  }
+  void Add(const std::filesystem::path& dir) { dirs_.push_back(dir); }
+  ~TempDirs() {
+    const ::testing::UnitTest* unit = ::testing::UnitTest::GetInstance();
+    if (unit == nullptr || !unit->Passed()) return;
+    for (const std::filesystem::path& dir : dirs_) {
+      std::error_code ec;
+      std::filesystem::remove_all(dir, ec);
+    }
+  }
+
+ private:
+  TempDirs() = default;
+  std::vector<std::filesystem::path> dirs_;
+};
+
+// A fresh, empty directory for one test's outputs. The name carries the
+// process id: ctest runs the tests of one fixture in parallel processes, and
+// each must have its own directory (a shared one was emptied under a
+// neighbour's feet).
 inline std::string TempDir(const std::string& name) {
   const auto dir = std::filesystem::temp_directory_path() /
-                   ("posebridge-test-" + name + "-" +
-                    std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
+                   ("posebridge-test-" + name + "-" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
+  TempDirs::Get().Add(dir);
   return dir.string();
 }
 
