@@ -17,7 +17,10 @@ pb_target_defaults(pb_gui)
 # libglfw3-dev and libimgui-dev). Debian ships ImGui's GLFW and OpenGL 3
 # backends as sources only; they are built here as they come, with their
 # own warnings (third-party code, not held to ours).
-target_sources(pb_gui PRIVATE studio_model.cc)
+# The studio's model and its live puppet (any device URI, through
+# simulators/open_device.h) need no window: they are tested without one.
+target_sources(pb_gui PRIVATE studio_model.cc live_puppet.cc)
+target_link_libraries(pb_gui PUBLIC pb_simulators)
 pkg_check_modules(GLFW IMPORTED_TARGET glfw3)
 pkg_check_modules(IMGUI IMPORTED_TARGET imgui)
 set(PB_IMGUI_BACKENDS /usr/share/doc/libimgui-dev/examples/backends CACHE PATH

@@ -1,8 +1,10 @@
 // posebridge-studio: the pose studio. A window (GLFW) with the figure view
 // and Dear ImGui panels: pick an annotation element that holds key poses,
-// scrub or play its interpolated gesture, turn the view with the mouse.
+// scrub or play its interpolated gesture, set and delete key poses (from
+// a live puppet too), turn the view with the mouse.
 //
-//   posebridge-studio [A.anvil] [--skeleton S] [--size WxH] [--script FILE]
+//   posebridge-studio [A.anvil] [-o OUT.anvil] [--device URI [--fast]]
+//                     [--fps F] [--skeleton S] [--size WxH] [--script FILE]
 //
 // --script runs one action a line, one per frame, instead of waiting for
 // the mouse (gui/studio_model.h lists them): how the tests drive the studio
@@ -16,6 +18,8 @@
 #include <imgui_impl_glfw.h>
 #include <imgui_impl_opengl3.h>
 
+#include <charconv>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -29,6 +33,7 @@
 #include "gui/figure_meshes.h"
 #include "gui/glfw_window.h"
 #include "gui/image.h"
+#include "gui/live_puppet.h"
 #include "gui/skeleton_renderer.h"
 #include "gui/studio_model.h"
 
@@ -36,25 +41,48 @@ namespace pb::gui {
 namespace {
 
 constexpr const char* kUsage =
-    R"(usage: posebridge-studio [A.anvil] [--skeleton S] [--size WxH] [--script FILE]
+    R"(usage: posebridge-studio [A.anvil] [-o OUT.anvil] [--device URI [--fast]] [--fps F]
+                         [--skeleton S] [--size WxH] [--script FILE]
 
 The pose studio: the key poses of an ANVIL annotation, played back on the
 skeleton (default: the default humanoid). Pick an element, scrub its time,
 play it; drag with the mouse to turn the view, use the wheel to zoom, and
 the view buttons for the front, side and top views of 'posebridge render'.
+
+Editing: 'Set key' makes the pose shown the element's key pose at the
+video frame nearest to the time (replacing a key on that frame); 'Delete
+key' takes that frame's key away. Every edit is saved at once, atomically,
+to A.anvil, or to -o OUT.anvil (then A.anvil stays as it was). New keys
+are numbered at the frame rate the file's keys show (else 25), or --fps F.
+
+--device   a puppet, live: hid:VID:PID[:SERIAL], hidraw:/dev/hidrawN,
+           replay:FILE.hid or sim:virtual-puppet, as 'posebridge capture'
+           takes them. The figure follows the puppet while 'live' is on,
+           'Set key' keys the puppet's pose, and the puppet's capture
+           button does the same. --fast plays a recording without pacing.
 --size     the window, default 1280x800
 --script   actions to run, one a line, one per frame (select TRACK INDEX,
            time S, interpolation I, play, pause, advance S, view V,
-           orbit DX DY, zoom F, panels on|off, screenshot FILE.png, quit)
+           orbit DX DY, zoom F, key, delete-key, live on|off,
+           wait-puppet, panels on|off, screenshot FILE.png, quit); a
+           script reads the puppet only during wait-puppet, which runs
+           frames until its recording has ended
 )";
 
 struct Options {
   std::string anvil;
+  std::string output;
+  std::string device;
+  bool fast = false;
+  std::optional<double> fps;
   std::string skeleton = "default";
   std::string script;
   int width = 1280;
   int height = 800;
 };
+
+// How long a script's wait-puppet waits for a recording to end.
+constexpr double kWaitPuppetLimitS = 120.0;
 
 int UsageError(const std::string& message) {
   std::cerr << "posebridge-studio: " << message << " (see: posebridge-studio --help)\n";
@@ -63,7 +91,18 @@ int UsageError(const std::string& message) {
 
 const char* kInterpolations[] = {"slerp", "nlerp", "spline"};
 
-void Panels(StudioModel& model, int width, int height) {
+// What the panel says about the last edit or the puppet.
+struct Status {
+  std::string message;
+  bool error = false;
+};
+
+void Edited(const Result<void>& r, const std::string& done, Status* status) {
+  *status = r ? Status{done, false} : Status{r.error().ToString(), true};
+}
+
+void Panels(StudioModel& model, const LivePuppet* puppet, Status* status, int width,
+            int height) {
   ImGui::SetNextWindowPos(ImVec2(10, 10), ImGuiCond_FirstUseEver);
   ImGui::SetNextWindowSize(ImVec2(360, 0), ImGuiCond_FirstUseEver);
   ImGui::Begin("posebridge studio");
@@ -101,6 +140,39 @@ void Panels(StudioModel& model, int width, int height) {
     if (ImGui::Combo("interpolation", &interpolation, kInterpolations, 3)) {
       model.SetInterpolation(static_cast<Interpolation>(interpolation));
     }
+    const std::optional<size_t> key = model.KeyAtTime();
+    if (ImGui::Button("Set key")) {
+      auto key_time = model.SetKey();
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "key at %.3f s, saved", key_time ? *key_time : 0.0);
+      Edited(key_time ? Result<void>() : Result<void>(Fail(key_time.error())), buf, status);
+    }
+    ImGui::SameLine();
+    ImGui::BeginDisabled(!key);
+    if (ImGui::Button("Delete key")) Edited(model.DeleteKey(), "key deleted, saved", status);
+    ImGui::EndDisabled();
+    ImGui::SameLine();
+    ImGui::TextDisabled(key ? "a key on this frame" : "no key on this frame");
+  }
+  if (puppet != nullptr) {
+    ImGui::Separator();
+    bool live = model.live();
+    if (ImGui::Checkbox("live", &live)) model.SetLive(live);
+    ImGui::SameLine();
+    ImGui::TextWrapped("%s: %lld frames%s", puppet->uri().c_str(),
+                       static_cast<long long>(puppet->frames()),
+                       puppet->ended() ? " (ended)" : "");
+  }
+  if (!model.save_path().empty()) {
+    ImGui::TextDisabled("edits go to %s%s", model.save_path().c_str(),
+                        model.unsaved() ? " (NOT saved yet)" : "");
+  }
+  if (!status->message.empty()) {
+    if (status->error) {
+      ImGui::TextColored(ImVec4(0.8f, 0.1f, 0.1f, 1.0f), "%s", status->message.c_str());
+    } else {
+      ImGui::TextWrapped("%s", status->message.c_str());
+    }
   }
   ImGui::Separator();
   if (ImGui::Button("Front")) model.SetView(View::kFront, width, height);
@@ -135,6 +207,21 @@ int Run(const Options& options) {
       std::cerr << "posebridge-studio: " << opened.error().ToString() << '\n';
       return 1;
     }
+    if (!options.output.empty()) model.SetSavePath(options.output);
+  }
+  if (options.fps) model.SetFps(*options.fps);
+  std::optional<LivePuppet> puppet;
+  if (!options.device.empty()) {
+    ReplayOptions replay;
+    replay.fast = options.fast;
+    auto opened = LivePuppet::Open(options.device, model.skeleton(), replay);
+    if (!opened) {
+      std::cerr << "posebridge-studio: " << options.device << ": " << opened.error().ToString()
+                << '\n';
+      return 1;
+    }
+    puppet = std::move(*opened);
+    model.SetLive(true);
   }
   std::vector<StudioAction> script;
   const bool scripted = !options.script.empty();
@@ -180,17 +267,81 @@ int Run(const Options& options) {
   size_t next = 0;
   bool warmed_up = false;
   int status = 0;
+  Status edit_status;
+  // When the script's wait-puppet began (steady clock seconds), or < 0.
+  double waiting_since_s = -1.0;
+  const auto now_s = [] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
+        .count();
+  };
   while (!(*window)->ShouldClose()) {
     glfwPollEvents();
     const int w = (*window)->width(), h = (*window)->height();
     model.Resize(w, h);
+    // A script reads the puppet only while it waits for it (wait-puppet),
+    // so that a recording plays at a known point of the script.
+    const bool read_puppet =
+        !scripted || (warmed_up && next < script.size() &&
+                      script[next].kind == StudioAction::Kind::kWaitPuppet);
+    if (puppet && read_puppet) {
+      if (auto polled = puppet->Poll(); !polled) {
+        const std::string m = puppet->uri() + ": " + polled.error().ToString();
+        std::cerr << "posebridge-studio: " << m << '\n';
+        if (scripted) {
+          status = 1;
+          break;
+        }
+        edit_status = Status{m + " (the studio goes on without it)", true};
+        puppet.reset();
+        model.SetLive(false);
+      } else {
+        model.SetLivePose(puppet->pose());
+        // The puppet's capture button keys the pose of its frame, as in
+        // `posebridge capture`, at the studio's time.
+        bool key_failed = false;
+        for (const Pose& captured : puppet->TakeCapturedPoses()) {
+          auto t = model.SetKey(captured);
+          char buf[96];
+          std::snprintf(buf, sizeof buf, "puppet key at %.3f s, saved", t ? *t : 0.0);
+          Edited(t ? Result<void>() : Result<void>(Fail(t.error())), buf, &edit_status);
+          if (!t) {
+            std::cerr << "posebridge-studio: " << t.error().ToString() << '\n';
+            key_failed = true;
+          }
+        }
+        if (key_failed && scripted) {
+          status = 1;
+          break;
+        }
+      }
+    }
     std::optional<std::string> screenshot;
     // The script starts on the second frame: ImGui lays a window out on its
     // first frame and shows it from the next, so the first action already
     // sees the panel.
     if (scripted && warmed_up) {
       if (next == script.size()) break;
-      const StudioAction& a = script[next++];
+      const StudioAction& a = script[next];
+      if (a.kind == StudioAction::Kind::kWaitPuppet) {
+        // Frames go on (the puppet is polled above) until the recording ends.
+        if (waiting_since_s < 0.0) waiting_since_s = now_s();
+        const char* problem = nullptr;
+        if (!puppet) problem = "wait-puppet: the studio has no puppet (--device URI)";
+        if (puppet && !puppet->ended() && now_s() - waiting_since_s > kWaitPuppetLimitS) {
+          problem = "wait-puppet: the puppet's stream has not ended after 120 s";
+        }
+        if (problem != nullptr) {
+          std::cerr << "posebridge-studio: " << options.script << ":" << a.line << ": " << problem
+                    << '\n';
+          status = 1;
+          break;
+        }
+        if (puppet->ended()) {
+          ++next;
+          waiting_since_s = -1.0;
+        }
+      }
+      if (a.kind != StudioAction::Kind::kWaitPuppet) ++next;
       if (a.kind == StudioAction::Kind::kQuit) break;
       if (a.kind == StudioAction::Kind::kPanels) panels = a.on;
       if (a.kind == StudioAction::Kind::kScreenshot) screenshot = a.text;
@@ -215,7 +366,7 @@ int Run(const Options& options) {
       }
       if (io.MouseWheel != 0.0f) model.Zoom(std::pow(1.1, static_cast<double>(io.MouseWheel)));
     }
-    if (panels) Panels(model, w, h);
+    if (panels) Panels(model, puppet ? &*puppet : nullptr, &edit_status, w, h);
     ImGui::Render();
 
     // The pose's mesh only: the camera is framed already (the rest pose's
@@ -267,6 +418,21 @@ int main(int argc, char** argv) {
       return 0;
     } else if (a == "--skeleton") {
       if (!value(&options.skeleton)) return pb::gui::UsageError("--skeleton needs a value");
+    } else if (a == "-o") {
+      if (!value(&options.output)) return pb::gui::UsageError("-o needs OUT.anvil");
+    } else if (a == "--device") {
+      if (!value(&options.device)) return pb::gui::UsageError("--device needs a URI");
+    } else if (a == "--fast") {
+      options.fast = true;
+    } else if (a == "--fps") {
+      std::string f;
+      if (!value(&f)) return pb::gui::UsageError("--fps needs a frame rate");
+      double fps = 0.0;
+      const auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), fps);
+      if (ec != std::errc() || end != f.data() + f.size() || !(fps > 0.0) || !(fps <= 1000.0)) {
+        return pb::gui::UsageError("--fps wants a frame rate > 0 and <= 1000, not '" + f + "'");
+      }
+      options.fps = fps;
     } else if (a == "--script") {
       if (!value(&options.script)) return pb::gui::UsageError("--script needs a file");
     } else if (a == "--size") {
@@ -283,6 +449,12 @@ int main(int argc, char** argv) {
     } else {
       return pb::gui::UsageError("one annotation at a time");
     }
+  }
+  if (!options.output.empty() && options.anvil.empty()) {
+    return pb::gui::UsageError("-o goes with an annotation to edit");
+  }
+  if (options.fast && options.device.empty()) {
+    return pb::gui::UsageError("--fast goes with --device");
   }
   return pb::gui::Run(options);
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <sstream>
 
@@ -27,12 +28,32 @@ Result<void> StudioModel::Open(const std::string& anvil_path) {
         return Fail(keys.error().file.empty() ? keys.error().InFile(anvil_path) : keys.error());
       }
       if (keys->empty()) continue;
-      elements.push_back(PoseElement{track.name, e.index, keys->keys().size(),
-                                     keys->keys().front().time_s, keys->keys().back().time_s});
+      PoseElement element{track.name, e.index, keys->keys().size(), keys->keys().front().time_s,
+                          keys->keys().back().time_s};
+      const double start = e.start_s.value_or(e.time_s.value_or(element.first_key_s));
+      const double end = e.end_s.value_or(e.time_s.value_or(element.last_key_s));
+      element.range_start_s = std::min(start, element.first_key_s);
+      element.range_end_s = std::max(end, element.last_key_s);
+      elements.push_back(element);
       tracks.push_back(std::move(*keys));
     }
   }
+  // The frame rate the keys were numbered at (time 1 s, frame 25: 25 fps).
+  double fps = 25.0;
+  for (const KeyPoseTrack& t : tracks) {
+    for (const KeyPose& k : t.keys()) {
+      if (k.time_s > 0.0 && k.frame > 0) {
+        fps = static_cast<double>(k.frame) / k.time_s;
+        break;
+      }
+    }
+    if (fps != 25.0) break;
+  }
   path_ = anvil_path;
+  save_path_ = anvil_path;
+  doc_ = std::move(*doc);
+  fps_ = std::isfinite(fps) && fps > 0.0 && fps <= 1000.0 ? fps : 25.0;
+  unsaved_ = false;
   elements_ = std::move(elements);
   tracks_ = std::move(tracks);
   selected_.reset();
@@ -70,19 +91,19 @@ void StudioModel::SetInterpolation(Interpolation interpolation) {
 void StudioModel::SetTime(double t_s) {
   if (!selected_ || !std::isfinite(t_s)) return;
   const PoseElement& e = elements_[*selected_];
-  time_s_ = std::clamp(t_s, e.first_key_s, e.last_key_s);
+  time_s_ = std::clamp(t_s, e.range_start_s, e.range_end_s);
   UpdatePose();
 }
 
 void StudioModel::Advance(double dt_s) {
   if (!playing_ || !selected_ || !(dt_s > 0.0) || !std::isfinite(dt_s)) return;
   const PoseElement& e = elements_[*selected_];
-  const double length = e.last_key_s - e.first_key_s;
+  const double length = e.range_end_s - e.range_start_s;
   double t = time_s_ + dt_s;
   if (length <= 0.0) {
-    t = e.first_key_s;
-  } else if (t > e.last_key_s) {
-    t = e.first_key_s + std::fmod(t - e.first_key_s, length);
+    t = e.range_start_s;
+  } else if (t > e.range_end_s) {
+    t = e.range_start_s + std::fmod(t - e.range_start_s, length);
   }
   time_s_ = t;
   UpdatePose();
@@ -95,6 +116,103 @@ void StudioModel::UpdatePose() {
   }
   // Sample fails only on a non-finite time, which SetTime/Advance rule out.
   (void)tracks_[*selected_].Sample(skeleton_, time_s_, interpolation_, &pose_);
+}
+
+void StudioModel::SetFps(double fps) {
+  if (std::isfinite(fps) && fps > 0.0) fps_ = fps;
+}
+
+void StudioModel::SetLivePose(std::optional<Pose> pose) { live_pose_ = std::move(pose); }
+
+void StudioModel::SetLive(bool on) { live_ = on; }
+
+std::optional<size_t> StudioModel::KeyAtTime() const {
+  if (!selected_) return std::nullopt;
+  const int64_t frame = std::llround(time_s_ * fps_);
+  const std::span<const KeyPose> keys = tracks_[*selected_].keys();
+  for (size_t i = 0; i < keys.size(); ++i) {
+    if (std::llround(keys[i].time_s * fps_) == frame) return i;
+  }
+  return std::nullopt;
+}
+
+void StudioModel::UpdateElement(size_t i) {
+  PoseElement& e = elements_[i];
+  const std::span<const KeyPose> keys = tracks_[i].keys();
+  e.keys = keys.size();
+  e.first_key_s = keys.front().time_s;
+  e.last_key_s = keys.back().time_s;
+  e.range_start_s = std::min(e.range_start_s, e.first_key_s);
+  e.range_end_s = std::max(e.range_end_s, e.last_key_s);
+}
+
+Result<void> StudioModel::Save() {
+  const PoseElement& e = elements_[*selected_];
+  if (auto written = doc_->WriteKeyPoses(skeleton_, e.track, e.index, tracks_[*selected_]);
+      !written) {
+    unsaved_ = true;
+    return Fail(written.error());
+  }
+  if (auto saved = doc_->Save(save_path_); !saved) {
+    unsaved_ = true;
+    return Fail(saved.error());
+  }
+  unsaved_ = false;
+  return {};
+}
+
+Result<double> StudioModel::SetKey() { return PutKey(nullptr); }
+
+Result<double> StudioModel::SetKey(const Pose& pose) { return PutKey(&pose); }
+
+Result<double> StudioModel::PutKey(const Pose* given) {
+  if (!selected_) {
+    return Fail(ErrorCode::kInvalidArgument, "no element is selected to set a key pose in");
+  }
+  if (given == nullptr && live_ && !live_pose_) {
+    return Fail(ErrorCode::kNotFound,
+                "live, but the puppet has sent no pose yet (turn live off to key the pose "
+                "shown)");
+  }
+  // On the frame: the time moves there first, so that the pose shown (and
+  // keyed) is the one at the key's own time.
+  const int64_t frame = std::llround(time_s_ * fps_);
+  time_s_ = static_cast<double>(frame) / fps_;
+  UpdatePose();
+  KeyPose key{time_s_, frame, given != nullptr ? *given : pose()};
+  KeyPoseTrack& track = tracks_[*selected_];
+  std::optional<KeyPose> replaced;
+  if (const std::optional<size_t> at = KeyAtTime()) {
+    replaced = track.keys()[*at];
+    track.Remove(*at);
+  }
+  if (auto inserted = track.Insert(skeleton_, key); !inserted) {
+    if (replaced) (void)track.Insert(skeleton_, *replaced);
+    return Fail(inserted.error());
+  }
+  UpdateElement(*selected_);
+  UpdatePose();
+  if (auto saved = Save(); !saved) return Fail(saved.error());
+  return key.time_s;
+}
+
+Result<void> StudioModel::DeleteKey() {
+  const std::optional<size_t> at = KeyAtTime();
+  if (!at) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.3f", time_s_);
+    return Fail(ErrorCode::kNotFound, std::string("no key pose on the frame at ") + buf + " s");
+  }
+  KeyPoseTrack& track = tracks_[*selected_];
+  if (track.size() == 1) {
+    return Fail(ErrorCode::kInvalidArgument,
+                "the element's only key pose stays (an element keeps one; remove the element "
+                "in ANVIL)");
+  }
+  track.Remove(*at);
+  UpdateElement(*selected_);
+  UpdatePose();
+  return Save();
 }
 
 void StudioModel::SetView(View view, int width, int height) {
@@ -198,16 +316,25 @@ Result<std::vector<StudioAction>> ParseStudioScript(std::string_view text,
       if (!want(1)) return fail("wants FILE.png");
       a.kind = StudioAction::Kind::kScreenshot;
       a.text = w[1];
-    } else if (verb == "play" || verb == "pause" || verb == "quit") {
+    } else if (verb == "live") {
+      if (!want(1) || (w[1] != "on" && w[1] != "off")) return fail("wants on or off");
+      a.kind = StudioAction::Kind::kLive;
+      a.on = w[1] == "on";
+    } else if (verb == "play" || verb == "pause" || verb == "quit" || verb == "key" ||
+               verb == "delete-key" || verb == "wait-puppet") {
       if (!want(0)) return fail("takes no argument");
-      a.kind = verb == "play"    ? StudioAction::Kind::kPlay
-               : verb == "pause" ? StudioAction::Kind::kPause
-                                 : StudioAction::Kind::kQuit;
+      a.kind = verb == "play"         ? StudioAction::Kind::kPlay
+               : verb == "pause"      ? StudioAction::Kind::kPause
+               : verb == "key"        ? StudioAction::Kind::kKey
+               : verb == "delete-key" ? StudioAction::Kind::kDeleteKey
+               : verb == "wait-puppet" ? StudioAction::Kind::kWaitPuppet
+                                      : StudioAction::Kind::kQuit;
     } else {
       return Fail(Error{ErrorCode::kParse,
                         "unknown action '" + verb +
                             "' (select, time, interpolation, play, pause, advance, view, orbit, "
-                            "zoom, panels, screenshot, quit)",
+                            "zoom, key, delete-key, live, wait-puppet, panels, screenshot, "
+                            "quit)",
                         file_for_errors,
                         line_no,
                         0,
@@ -254,6 +381,17 @@ Result<void> ApplyStudioAction(const StudioAction& action, int width, int height
     case StudioAction::Kind::kZoom:
       model->Zoom(action.a);
       return {};
+    case StudioAction::Kind::kKey: {
+      auto t = model->SetKey();
+      if (!t) return Fail(t.error());
+      return {};
+    }
+    case StudioAction::Kind::kDeleteKey:
+      return model->DeleteKey();
+    case StudioAction::Kind::kLive:
+      model->SetLive(action.on);
+      return {};
+    case StudioAction::Kind::kWaitPuppet:
     case StudioAction::Kind::kPanels:
     case StudioAction::Kind::kScreenshot:
     case StudioAction::Kind::kQuit:

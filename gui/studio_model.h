@@ -3,7 +3,11 @@
 // camera. The studio's panels (gui/studio_main.cc) and its --script both
 // drive the studio through this, and the tests drive it directly.
 //
-// The studio plays key poses back; it does not edit them yet.
+// The studio plays key poses back and edits them: a key pose set at the
+// current time (the pose shown, which is the puppet's when the studio is
+// live), or one taken away. Every edit is saved at once, atomically, to the
+// annotation (or to the file SetSavePath names), as `posebridge capture`
+// saves after every key: closing the window or a crash loses nothing.
 //
 // Thread safety: a plain value, one thread at a time.
 #pragma once
@@ -31,6 +35,10 @@ struct PoseElement {
   size_t keys = 0;
   double first_key_s = 0.0;  // video time
   double last_key_s = 0.0;
+  // The times the studio scrubs and plays over: the element's span (its
+  // start and end, where the file gives them) and its keys together.
+  double range_start_s = 0.0;
+  double range_end_s = 0.0;
 };
 
 class StudioModel {
@@ -40,8 +48,46 @@ class StudioModel {
   // Reads the annotation and every element's key poses ("pose" attribute)
   // and selects the first element that has some. Fails, keeping what was
   // open, when the file does not read or one element's poses do not
-  // (with the file, line and element path of the error).
+  // (with the file, line and element path of the error). Edits are saved
+  // to `anvil_path` from then on, and new keys are numbered at the frame
+  // rate the file's keys show (frame / time of its first key after 0),
+  // else 25 fps.
   Result<void> Open(const std::string& anvil_path);
+
+  // Where edits are saved (default: the file Open read).
+  void SetSavePath(std::string path) { save_path_ = std::move(path); }
+  const std::string& save_path() const { return save_path_; }
+  // The video's frame rate, > 0: new keys sit on its frames.
+  double fps() const { return fps_; }
+  void SetFps(double fps);
+
+  // Sets pose() as the key pose of the selected element at the video frame
+  // nearest to time_s() (which moves there), replacing a key on that frame,
+  // and saves. Fails with kInvalidArgument when nothing is selected, with
+  // kNotFound when live() is on without a live pose yet, and with the save's
+  // error (the edit is kept, and saved with the next one;
+  // the file keeps what it held). Returns the key's time.
+  Result<double> SetKey();
+  // The same with `pose` (a pose the puppet's capture button took).
+  Result<double> SetKey(const Pose& pose);
+  // Takes away the selected element's key on the frame nearest to time_s(),
+  // and saves. Fails with kNotFound when no key is on that frame, and with
+  // kInvalidArgument for the element's only key (an element keeps one).
+  Result<void> DeleteKey();
+  // The selected element's key on the frame nearest to time_s(), if any.
+  std::optional<size_t> KeyAtTime() const;
+  const KeyPoseTrack* selected_keys() const {
+    return selected_ ? &tracks_[*selected_] : nullptr;
+  }
+  // An edit that the last save did not write (see SetKey).
+  bool unsaved() const { return unsaved_; }
+
+  // The puppet's pose (gui/live_puppet.h), shown instead of the key poses
+  // while live() is on; nullopt until its first frame.
+  void SetLivePose(std::optional<Pose> pose);
+  bool has_live_pose() const { return live_pose_.has_value(); }
+  bool live() const { return live_; }
+  void SetLive(bool on);
 
   const Skeleton& skeleton() const { return skeleton_; }
   // A COLLADA skeleton's meshes, bound to skeleton() (gui/figure_meshes.h),
@@ -62,17 +108,19 @@ class StudioModel {
   Interpolation interpolation() const { return interpolation_; }
   void SetInterpolation(Interpolation interpolation);
 
-  // Video time, kept within the selected element's first and last key.
+  // Video time, kept within the selected element's range.
   double time_s() const { return time_s_; }
   void SetTime(double t_s);
   bool playing() const { return playing_; }
   void SetPlaying(bool playing) { playing_ = playing; }
-  // Moves the time on by dt_s while playing, from the last key back to the
-  // first.
+  // Moves the time on by dt_s while playing, from the end of the range
+  // back to its start.
   void Advance(double dt_s);
 
-  // The pose at time_s() (the rest pose with nothing selected).
-  const Pose& pose() const { return pose_; }
+  // What the studio shows: the puppet's pose when live() and there is one,
+  // else the key poses' pose at time_s() (the rest pose with nothing
+  // selected).
+  const Pose& pose() const { return live_ && live_pose_ ? *live_pose_ : pose_; }
 
   // The camera: a standard view framing the figure (SetView, as `posebridge
   // render` frames it), turned and zoomed from there.
@@ -89,8 +137,18 @@ class StudioModel {
 
  private:
   void UpdatePose();
+  void UpdateElement(size_t i);
+  // SetKey's work: `pose`, or pose() at the frame's time when null.
+  Result<double> PutKey(const Pose* pose);
+  Result<void> Save();
 
   Skeleton skeleton_;
+  std::optional<AnvilAnnotation> doc_;
+  std::string save_path_;
+  double fps_ = 25.0;
+  bool unsaved_ = false;
+  std::optional<Pose> live_pose_;
+  bool live_ = false;
   std::optional<FigureMeshes> meshes_;
   std::string path_;
   std::vector<PoseElement> elements_;
@@ -108,7 +166,11 @@ class StudioModel {
 // do, one action a line, run one per frame:
 //   select TRACK INDEX | time S | interpolation slerp|nlerp|spline |
 //   play | pause | advance S | view front|side|top | orbit DX DY | zoom F |
+//   key | delete-key | live on|off | wait-puppet |
 //   panels on|off | screenshot FILE.png | quit
+// (key: SetKey; delete-key: DeleteKey; wait-puppet: the studio's loop runs
+// frames until the puppet's recording has ended, and reads the puppet only
+// then, so that a recording plays at a known point of the script.)
 // Empty lines and lines starting with '#' are skipped.
 struct StudioAction {
   enum class Kind {
@@ -121,6 +183,10 @@ struct StudioAction {
     kView,
     kOrbit,
     kZoom,
+    kKey,
+    kDeleteKey,
+    kLive,
+    kWaitPuppet,
     kPanels,
     kScreenshot,
     kQuit
@@ -138,8 +204,8 @@ struct StudioAction {
 Result<std::vector<StudioAction>> ParseStudioScript(std::string_view text,
                                                     const std::string& file_for_errors);
 
-// Applies one action that changes the model (not panels, screenshot, quit:
-// the studio's loop does those). `width`/`height`: the framebuffer.
+// Applies one action that changes the model (not panels, screenshot,
+// wait-puppet, quit: the studio's loop does those). `width`/`height`: the framebuffer.
 Result<void> ApplyStudioAction(const StudioAction& action, int width, int height,
                                StudioModel* model);
 

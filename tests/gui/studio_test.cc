@@ -9,6 +9,7 @@
 #include "core/io/file.h"
 #include "core/skeleton/default_humanoid.h"
 #include "gui/image.h"
+#include "gui/live_puppet.h"
 #include "gui/studio_model.h"
 #include "tests/helpers/test_data.h"
 
@@ -31,11 +32,16 @@ TEST(StudioModel, ListsTheElementsWithKeyPosesAndPlaysOneBack) {
     EXPECT_EQ(e.first_key_s, keys->keys().front().time_s);
     EXPECT_EQ(e.last_key_s, keys->keys().back().time_s);
   }
+  // The range is the element's span and its keys together: element 0 is
+  // 1-2.4 s with keys at 1, 1.6 and 2.2 s.
+  EXPECT_EQ(model.elements()[0].range_start_s, 1.0);
+  EXPECT_EQ(model.elements()[0].range_end_s, 2.4);
+  EXPECT_EQ(model.elements()[0].last_key_s, 2.2);
   ASSERT_EQ(model.selected(), std::optional<size_t>(0));
   const PoseElement e = model.elements()[0];
   EXPECT_EQ(model.time_s(), e.first_key_s);
 
-  // The pose is the track's sample at the time, clamped to the keys.
+  // The pose is the track's sample at the time, clamped to the range.
   const double mid = 0.5 * (e.first_key_s + e.last_key_s);
   model.SetTime(mid);
   auto want = doc->ReadKeyPoses(skeleton, e.track, e.index)->Sample(skeleton, mid);
@@ -43,16 +49,18 @@ TEST(StudioModel, ListsTheElementsWithKeyPosesAndPlaysOneBack) {
   for (size_t j = 0; j < want->local_rotations.size(); ++j) {
     EXPECT_EQ(model.pose().local_rotations[j].coeffs(), want->local_rotations[j].coeffs()) << j;
   }
-  model.SetTime(e.last_key_s + 10.0);
-  EXPECT_EQ(model.time_s(), e.last_key_s);
+  model.SetTime(e.range_end_s + 10.0);
+  EXPECT_EQ(model.time_s(), e.range_end_s);
+  model.SetTime(e.range_start_s - 10.0);
+  EXPECT_EQ(model.time_s(), e.range_start_s);
 
-  // Playing wraps from the last key to the first; paused, time stands.
-  model.SetTime(e.last_key_s - 0.1);
+  // Playing wraps from the range's end to its start; paused, time stands.
+  model.SetTime(e.range_end_s - 0.1);
   model.Advance(0.3);
-  EXPECT_EQ(model.time_s(), e.last_key_s - 0.1);
+  EXPECT_EQ(model.time_s(), e.range_end_s - 0.1);
   model.SetPlaying(true);
   model.Advance(0.3);
-  EXPECT_NEAR(model.time_s(), e.first_key_s + 0.2, 1e-9);
+  EXPECT_NEAR(model.time_s(), e.range_start_s + 0.2, 1e-9);
 
   // Selecting frames the element's first key in the current view.
   ASSERT_TRUE(model.Select(size_t{1}).has_value());
@@ -100,6 +108,206 @@ TEST(StudioModel, TheStandardViewsFrameAsRenderDoes) {
   EXPECT_NEAR(model.camera().ortho_height_m, 0.5 * want.ortho_height_m, 1e-12);
 }
 
+// A copy of the example annotation to edit, in its own directory.
+std::string EditableCopy(const std::string& dir) {
+  const std::string path = dir + "/gestures.anvil";
+  std::filesystem::copy_file(kAnvil, path, std::filesystem::copy_options::overwrite_existing);
+  return path;
+}
+
+// The selected element's keys (a copy; empty with nothing selected).
+KeyPoseTrack Keys(const StudioModel& model) {
+  const KeyPoseTrack* keys = model.selected_keys();
+  return keys != nullptr ? *keys : KeyPoseTrack{};
+}
+
+void ExpectSamePose(const Pose& got, const Pose& want, const std::string& what) {
+  ASSERT_EQ(got.local_rotations.size(), want.local_rotations.size()) << what;
+  for (size_t j = 0; j < want.local_rotations.size(); ++j) {
+    EXPECT_LT((got.local_rotations[j].coeffs() - want.local_rotations[j].coeffs()).norm(), 1e-12)
+        << what << ", joint " << j;
+  }
+  EXPECT_LT((got.root_translation_m - want.root_translation_m).norm(), 1e-12) << what;
+}
+
+// What the file on disk holds: the original annotation with exactly `keys`
+// written into the element, byte for byte (nothing else in it changes).
+void ExpectFileHolds(const std::string& path, const std::string& original_path,
+                     const std::string& track, int64_t index, const KeyPoseTrack& keys) {
+  auto want = AnvilAnnotation::Load(original_path);
+  ASSERT_TRUE(want.has_value());
+  ASSERT_TRUE(want->WriteKeyPoses(DefaultHumanoid(), track, index, keys).has_value());
+  EXPECT_EQ(ReadFile(path).value_or(""), want->Serialize()) << path;
+}
+
+TEST(StudioModel, SetsAndDeletesKeysOnFramesAndSavesEveryEdit) {
+  const std::string dir = testing::TempDir("studio-edit");
+  const std::string path = EditableCopy(dir);
+  const Skeleton skeleton = DefaultHumanoid();
+  StudioModel model(DefaultHumanoid());
+  EXPECT_EQ(model.SetKey().error().code, ErrorCode::kInvalidArgument);  // nothing open
+  ASSERT_TRUE(model.Open(path).has_value());
+  EXPECT_EQ(model.save_path(), path);
+  EXPECT_EQ(model.fps(), 25.0);  // the file's first key: time 1, frame 25
+  ASSERT_TRUE(model.Select("gesture", 0).has_value());
+  const KeyPoseTrack before = Keys(model);
+  ASSERT_EQ(before.size(), 3u);
+
+  // Between keys, on no frame: the key goes to the nearest frame (1.305 s
+  // is frame 32.6, so 33, 1.32 s) with the pose interpolated there.
+  model.SetTime(1.305);
+  EXPECT_FALSE(model.KeyAtTime().has_value());
+  const Pose at_frame = *before.Sample(skeleton, 1.32);
+  auto t = model.SetKey();
+  ASSERT_TRUE(t.has_value()) << t.error().ToString();
+  EXPECT_EQ(*t, 33.0 / 25.0);
+  EXPECT_EQ(model.time_s(), 33.0 / 25.0);
+  EXPECT_FALSE(model.unsaved());
+  ASSERT_EQ(Keys(model).size(), 4u);
+  EXPECT_EQ(model.elements()[0].keys, 4u);
+  const KeyPose added = Keys(model).keys()[1];
+  EXPECT_EQ(added.frame, 33);
+  ExpectSamePose(added.pose, at_frame, "the new key");
+  ExpectFileHolds(path, kAnvil, "gesture", 0, Keys(model));
+  // Read back by a fresh model, the key is there.
+  StudioModel reread(DefaultHumanoid());
+  ASSERT_TRUE(reread.Open(path).has_value());
+  ASSERT_TRUE(reread.Select("gesture", 0).has_value());
+  ASSERT_EQ(Keys(reread).size(), 4u);
+  ExpectSamePose(Keys(reread).keys()[1].pose, at_frame, "the key read back");
+
+  // Live, the pose shown (and keyed) is the puppet's; a key on the same
+  // frame is replaced.
+  Pose raised = Pose::Rest(skeleton);
+  raised.local_rotations[static_cast<size_t>(*skeleton.FindJoint("l_shoulder"))] =
+      Quat(Eigen::AngleAxisd(1.0, Eigen::Vector3d::UnitZ()));
+  EXPECT_FALSE(model.live());
+  model.SetLive(true);  // live, with no pose from the puppet yet: no key
+  auto no_pose = model.SetKey();
+  ASSERT_FALSE(no_pose.has_value());
+  EXPECT_EQ(no_pose.error().code, ErrorCode::kNotFound);
+  EXPECT_EQ(Keys(model).size(), 4u);
+  model.SetLivePose(raised);
+  ExpectSamePose(model.pose(), raised, "live");
+  model.SetTime(1.61);  // frame 40.25: the key at 1.6 s (frame 40)
+  ASSERT_TRUE(model.KeyAtTime().has_value());
+  ASSERT_TRUE(model.SetKey().has_value());
+  ASSERT_EQ(Keys(model).size(), 4u);
+  ExpectSamePose(Keys(model).keys()[2].pose, raised, "the replaced key");
+  EXPECT_EQ(Keys(model).keys()[2].time_s, 1.6);
+  model.SetLive(false);
+  ExpectFileHolds(path, kAnvil, "gesture", 0, Keys(model));
+
+  // A captured pose keys as given, whatever is shown.
+  model.SetTime(2.4);
+  ASSERT_TRUE(model.SetKey(raised).has_value());
+  EXPECT_EQ(model.elements()[0].last_key_s, 2.4);
+  ExpectSamePose(Keys(model).keys().back().pose, raised, "the captured key");
+
+  // Deleting: the frame's key goes; no key on a frame is kNotFound.
+  model.SetTime(1.32);
+  ASSERT_TRUE(model.DeleteKey().has_value());
+  EXPECT_EQ(Keys(model).size(), 4u);
+  EXPECT_EQ(model.DeleteKey().error().code, ErrorCode::kNotFound);
+  ExpectFileHolds(path, kAnvil, "gesture", 0, Keys(model));
+  for (double at : {1.6, 2.2, 2.4}) {
+    model.SetTime(at);
+    ASSERT_TRUE(model.DeleteKey().has_value()) << at;
+  }
+  model.SetTime(1.0);
+  auto last = model.DeleteKey();
+  ASSERT_FALSE(last.has_value());
+  EXPECT_EQ(last.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_NE(last.error().message.find("only key pose"), std::string::npos);
+  EXPECT_EQ(Keys(model).size(), 1u);
+}
+
+TEST(StudioModel, AnEditThatCannotBeSavedIsKeptAndSavedWithTheNext) {
+  const std::string dir = testing::TempDir("studio-unsaved");
+  const std::string path = EditableCopy(dir);
+  const std::string original = ReadFile(path).value_or("");
+  StudioModel model(DefaultHumanoid());
+  ASSERT_TRUE(model.Open(path).has_value());
+  ASSERT_TRUE(model.Select("gesture", 1).has_value());
+  // -o into a directory that is not there.
+  model.SetSavePath(dir + "/missing/out.anvil");
+  model.SetTime(3.0);
+  auto t = model.SetKey();
+  ASSERT_FALSE(t.has_value());
+  EXPECT_NE(t.error().ToString().find("missing/out.anvil"), std::string::npos)
+      << t.error().ToString();
+  EXPECT_TRUE(model.unsaved());
+  EXPECT_TRUE(model.KeyAtTime().has_value());  // kept
+  EXPECT_EQ(ReadFile(path).value_or(""), original);
+  // Saved elsewhere, the next edit writes both; the annotation read stays.
+  const std::string out = dir + "/out.anvil";
+  model.SetSavePath(out);
+  model.SetTime(3.2);
+  ASSERT_TRUE(model.SetKey().has_value());
+  EXPECT_FALSE(model.unsaved());
+  EXPECT_EQ(ReadFile(path).value_or(""), original);
+  ExpectFileHolds(out, kAnvil, "gesture", 1, Keys(model));
+  StudioModel reread(DefaultHumanoid());
+  ASSERT_TRUE(reread.Open(out).has_value());
+  ASSERT_TRUE(reread.Select("gesture", 1).has_value());
+  reread.SetTime(3.0);
+  EXPECT_TRUE(reread.KeyAtTime().has_value());
+  reread.SetTime(3.2);
+  EXPECT_TRUE(reread.KeyAtTime().has_value());
+}
+
+// The key poses `posebridge capture` wrote into a new annotation.
+KeyPoseTrack CapturedByCli(const std::string& dir, const std::string& name,
+                           const std::string& extra) {
+  const std::string out = dir + "/" + name + ".anvil";
+  const std::string command = std::string(PB_BINARY_DIR) +
+                              "/cli/posebridge capture --device sim:virtual-puppet " + extra +
+                              " -o " + out + " > " + dir + "/" + name + ".txt 2>&1";
+  EXPECT_EQ(std::system(command.c_str()), 0) << command;
+  auto doc = AnvilAnnotation::Load(out);
+  EXPECT_TRUE(doc.has_value());
+  if (!doc) return {};
+  auto keys = doc->ReadKeyPoses(DefaultHumanoid(), "gesture", 0);
+  EXPECT_TRUE(keys.has_value());
+  return keys ? *keys : KeyPoseTrack{};
+}
+
+// The live puppet sees what `posebridge capture` sees of the same session:
+// the pose at each press of the capture button, and the last frame's.
+TEST(LivePuppet, TakesThePosesOfTheCapturePressesAsCaptureDoes) {
+  const std::string dir = testing::TempDir("studio-live");
+  const KeyPoseTrack pressed = CapturedByCli(dir, "pressed", "");
+  const KeyPoseTrack last = CapturedByCli(dir, "last", "--at 4");
+  ASSERT_EQ(pressed.size(), 4u);
+  ASSERT_EQ(last.size(), 1u);
+
+  const Skeleton skeleton = DefaultHumanoid();
+  ReplayOptions fast;
+  fast.fast = true;
+  auto puppet = LivePuppet::Open("sim:virtual-puppet", skeleton, fast);
+  ASSERT_TRUE(puppet.has_value()) << puppet.error().ToString();
+  EXPECT_FALSE(puppet->pose().has_value());
+  std::vector<Pose> captured;
+  for (int polls = 0; polls < 1000 && !puppet->ended(); ++polls) {
+    ASSERT_TRUE(puppet->Poll().has_value());
+    for (Pose& p : puppet->TakeCapturedPoses()) captured.push_back(std::move(p));
+  }
+  ASSERT_TRUE(puppet->ended());
+  EXPECT_EQ(puppet->frames(), 201);
+  ASSERT_EQ(captured.size(), 4u);
+  for (size_t i = 0; i < 4; ++i) {
+    ExpectSamePose(captured[i], pressed.keys()[i].pose, "press " + std::to_string(i));
+  }
+  ASSERT_TRUE(puppet->pose().has_value());
+  ExpectSamePose(*puppet->pose(), last.keys()[0].pose, "the last frame");
+  EXPECT_TRUE(puppet->TakeCapturedPoses().empty());
+  ASSERT_TRUE(puppet->Poll().has_value());  // after the end: nothing more
+
+  auto missing = LivePuppet::Open("replay:" + dir + "/none.hid", skeleton, fast);
+  ASSERT_FALSE(missing.has_value());
+  EXPECT_NE(missing.error().ToString().find("none.hid"), std::string::npos);
+}
+
 TEST(StudioScript, ReadsEveryActionAndNamesTheLineOfABadOne) {
   auto s = ParseStudioScript(
       "# a comment\n\nselect gesture 1\ntime 1.5\ninterpolation spline\nplay\nadvance 0.04\n"
@@ -116,6 +324,14 @@ TEST(StudioScript, ReadsEveryActionAndNamesTheLineOfABadOne) {
   EXPECT_FALSE((*s)[9].on);
   EXPECT_EQ((*s)[10].text, "a.png");
   EXPECT_EQ((*s)[11].kind, StudioAction::Kind::kQuit);
+  auto edits = ParseStudioScript("key\ndelete-key\nlive off\nwait-puppet\n", "e.txt");
+  ASSERT_TRUE(edits.has_value()) << edits.error().ToString();
+  ASSERT_EQ(edits->size(), 4u);
+  EXPECT_EQ((*edits)[0].kind, StudioAction::Kind::kKey);
+  EXPECT_EQ((*edits)[1].kind, StudioAction::Kind::kDeleteKey);
+  EXPECT_EQ((*edits)[2].kind, StudioAction::Kind::kLive);
+  EXPECT_FALSE((*edits)[2].on);
+  EXPECT_EQ((*edits)[3].kind, StudioAction::Kind::kWaitPuppet);
   const std::vector<std::pair<std::string, std::string>> bad = {
       {"time\n", "s.txt:1: 'time': wants one number"},
       {"\n\ntime soon\n", "s.txt:3: 'time': 'soon' is not a finite number"},
@@ -127,6 +343,9 @@ TEST(StudioScript, ReadsEveryActionAndNamesTheLineOfABadOne) {
       {"jump\n", "s.txt:1: unknown action 'jump'"},
       {"panels maybe\n", "wants on or off"},
       {"play now\n", "takes no argument"},
+      {"key 1\n", "'key': takes no argument"},
+      {"live maybe\n", "'live': wants on or off"},
+      {"wait-puppet 3\n", "takes no argument"},
   };
   for (const auto& [text, message] : bad) {
     auto r = ParseStudioScript(text, "s.txt");
@@ -165,6 +384,38 @@ TEST(StudioProgram, WithoutADisplayItSaysSoAndPointsToRender) {
   EXPECT_EQ(WEXITSTATUS(bad), 1);
   EXPECT_NE(ReadFile(dir + "/err2.txt").value_or("").find("bad.txt:2: unknown action 'fly'"),
             std::string::npos);
+}
+
+// Editing and puppet options: usage errors exit 2, a device that does not
+// open exits 1 naming it, before any window (so without a display too).
+TEST(StudioProgram, RejectsBadEditingAndPuppetOptions) {
+  const std::string dir = testing::TempDir("studio-options");
+  const std::string in = EditableCopy(dir);
+  struct Case {
+    std::string args;
+    int code;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {"-o " + dir + "/out.anvil", 2, "-o goes with an annotation to edit"},
+      {in + " --fast", 2, "--fast goes with --device"},
+      {in + " --fps 0", 2, "--fps wants a frame rate > 0"},
+      {in + " --fps 25x", 2, "not '25x'"},
+      {in + " --device", 2, "--device needs a URI"},
+      {in + " --device replay:" + dir + "/none.hid", 1, "none.hid"},
+      {in + " --device bogus:thing", 1, "bogus:thing"},
+  };
+  for (const Case& c : cases) {
+    const std::string command = "env -u DISPLAY -u WAYLAND_DISPLAY " + ChildEnv() +
+                                StudioPath() + " " + c.args + " 2>" + dir + "/err.txt";
+    const int status = std::system(command.c_str());
+    ASSERT_TRUE(WIFEXITED(status)) << command;
+    EXPECT_EQ(WEXITSTATUS(status), c.code) << c.args;
+    const std::string err = ReadFile(dir + "/err.txt").value_or("");
+    EXPECT_NE(err.find(c.message), std::string::npos) << c.args << "\n" << err;
+  }
+  EXPECT_EQ(ReadFile(in).value_or(""), ReadFile(kAnvil).value_or("x"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/out.anvil"));
 }
 
 // The real program in a virtual X server: scripted, it saves its window;
@@ -216,6 +467,54 @@ TEST(StudioUnderXvfb, AScriptedScreenshotShowsWhatRenderDraws) {
   }
   EXPECT_GT(changed, 20000);  // a 360-pixel-wide panel
   EXPECT_EQ(outside, 0);
+}
+
+// The annotator's loop in the real program: a puppet session (the virtual
+// puppet, unpaced) plays into the studio while element 1 is at 3 s; each
+// press of its capture button keys the pressed pose there (the last press
+// wins the frame). Then 'key' at 3.5 s keys the puppet's last pose on the
+// nearest frame (88, 3.52 s). The edits go to -o; the annotation read
+// stays as it was.
+TEST(StudioUnderXvfb, APuppetKeysPosesIntoTheAnnotation) {
+  const std::string xvfb_run = testing::FindOnPath("xvfb-run");
+  if (xvfb_run.empty()) GTEST_SKIP() << "xvfb-run is not installed (apt install xvfb xauth)";
+  const std::string dir = testing::TempDir("studio-xvfb-puppet");
+  const std::string in = EditableCopy(dir);
+  const std::string out = dir + "/out.anvil";
+  const KeyPoseTrack pressed = CapturedByCli(dir, "pressed", "");
+  const KeyPoseTrack last = CapturedByCli(dir, "last", "--at 4");
+  ASSERT_EQ(pressed.size(), 4u);
+  ASSERT_EQ(last.size(), 1u);
+  const std::string script = dir + "/script.txt";
+  ASSERT_TRUE(WriteFileAtomic(script,
+                              "select gesture 1\ntime 3.0\nwait-puppet\ntime 3.5\nkey\nquit\n")
+                  .has_value());
+  const std::string command = ChildEnv() + xvfb_run + " -a -s '-screen 0 1024x768x24' " +
+                              StudioPath() + " " + in + " -o " + out +
+                              " --device sim:virtual-puppet --fast --size 640x480 --script " +
+                              script + " 2>" + dir + "/err.txt";
+  const int status = std::system(command.c_str());
+  ASSERT_EQ(status, 0) << command << "\n" << ReadFile(dir + "/err.txt").value_or("");
+  EXPECT_EQ(ReadFile(in).value_or(""), ReadFile(kAnvil).value_or("x"));
+
+  const Skeleton skeleton = DefaultHumanoid();
+  auto original = AnvilAnnotation::Load(kAnvil)->ReadKeyPoses(skeleton, "gesture", 1);
+  ASSERT_TRUE(original.has_value());
+  KeyPoseTrack want = *original;
+  ASSERT_TRUE(want.Insert(skeleton, KeyPose{3.0, 75, pressed.keys()[3].pose}).has_value());
+  ASSERT_TRUE(want.Insert(skeleton, KeyPose{88.0 / 25.0, 88, last.keys()[0].pose}).has_value());
+  auto doc = AnvilAnnotation::Load(out);
+  ASSERT_TRUE(doc.has_value()) << ReadFile(dir + "/err.txt").value_or("");
+  auto got = doc->ReadKeyPoses(skeleton, "gesture", 1);
+  ASSERT_TRUE(got.has_value());
+  ASSERT_EQ(got->size(), want.size());
+  for (size_t i = 0; i < want.size(); ++i) {
+    EXPECT_EQ(got->keys()[i].time_s, want.keys()[i].time_s) << i;
+    EXPECT_EQ(got->keys()[i].frame, want.keys()[i].frame) << i;
+    ExpectSamePose(got->keys()[i].pose, want.keys()[i].pose, "key " + std::to_string(i));
+  }
+  // Element 0 and everything else: as they were.
+  ExpectFileHolds(out, kAnvil, "gesture", 1, *got);
 }
 #endif
 

@@ -1,0 +1,62 @@
+#include "gui/live_puppet.h"
+
+#include <chrono>
+#include <utility>
+#include <variant>
+
+#include "devices/steady_clock.h"
+#include "protocols/puppet/puppet_profile.h"
+
+namespace pb::gui {
+
+Result<LivePuppet> LivePuppet::Open(const std::string& uri, const Skeleton& skeleton,
+                                    const ReplayOptions& replay) {
+  LivePuppet puppet;
+  puppet.uri_ = uri;
+  puppet.skeleton_ = &skeleton;
+  puppet.clock_ = std::make_unique<SteadyClock>();
+  OpenOptions options;
+  options.replay = replay;
+  auto device = OpenDevice(uri, *puppet.clock_, options);
+  if (!device) return Fail(device.error());
+  puppet.device_ = std::move(*device);
+  return puppet;
+}
+
+LivePuppet::LivePuppet(LivePuppet&&) noexcept = default;
+LivePuppet& LivePuppet::operator=(LivePuppet&&) noexcept = default;
+LivePuppet::~LivePuppet() = default;
+
+Result<void> LivePuppet::Poll() {
+  // A bounded number of events a frame, so that a device flooding its
+  // queue cannot stall the window; the rest wait for the next frame.
+  for (int taken = 0; !ended_ && taken < 4096; ++taken) {
+    auto event = device_->Next(std::chrono::microseconds(0));
+    if (!event) return Fail(event.error());
+    if (!event->has_value()) return {};
+    if (std::holds_alternative<EndOfStream>(**event)) {
+      ended_ = true;
+      return {};
+    }
+    if (const auto* lost = std::get_if<DeviceLost>(&**event)) return Fail(lost->error);
+    const JointFrame& f = std::get<JointFrame>(**event);
+    if (!mapper_ || mapped_generation_ != f.layout_generation) {
+      const PuppetLayout* layout = device_->joint_layout();
+      if (layout == nullptr) continue;  // no joint directory yet
+      auto mapper = PuppetMapper::Create(*skeleton_, *layout);
+      if (!mapper) return Fail(mapper.error());
+      mapper_ = std::move(*mapper);
+      mapped_generation_ = f.layout_generation;
+    }
+    Pose pose = pose_ ? *pose_ : Pose::Rest(*skeleton_);
+    if (!mapper_->Apply(f.frame, &pose)) continue;  // a frame that does not fit the layout
+    if (f.buttons_pressed & puppet::kButtonCapture) captured_.push_back(pose);
+    pose_ = std::move(pose);
+    ++frames_;
+  }
+  return {};
+}
+
+std::vector<Pose> LivePuppet::TakeCapturedPoses() { return std::exchange(captured_, {}); }
+
+}  // namespace pb::gui

@@ -1,0 +1,71 @@
+// gui/live_puppet.h: a puppet (or its replay) feeding the pose studio.
+//
+// The studio's frame loop calls Poll() once a frame: it takes what the
+// device has ready without waiting, maps the newest frame onto the skeleton
+// (devices/puppet_mapper.h, as `posebridge replay` does) and keeps the pose
+// of every frame in which the puppet's capture button went down, which the
+// studio turns into key poses. Opening goes through OpenDevice (simulators/open_device.h), so
+// every URI that `posebridge capture --device` takes works here: a real
+// puppet (hid:, hidraw:), a recording (replay:FILE) or sim:virtual-puppet.
+//
+// Thread safety: one thread (the studio's); the device's own reader thread
+// is behind its queue.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/animation/pose.h"
+#include "core/result.h"
+#include "core/skeleton/skeleton.h"
+#include "core/time.h"
+#include "devices/input_device.h"
+#include "devices/puppet_mapper.h"
+#include "simulators/open_device.h"
+
+namespace pb::gui {
+
+class LivePuppet {
+ public:
+  // Opens `uri` for `skeleton` (borrowed: it must outlive the puppet).
+  // Recordings and the virtual puppet play at `replay`'s pace.
+  static Result<LivePuppet> Open(const std::string& uri, const Skeleton& skeleton,
+                                 const ReplayOptions& replay = {});
+
+  LivePuppet(LivePuppet&&) noexcept;
+  LivePuppet& operator=(LivePuppet&&) noexcept;
+  ~LivePuppet();
+
+  // Takes every event the device has ready, without waiting. Fails when the
+  // device is lost or its joints do not map onto the skeleton (the message
+  // names the joint); a replay's end is not a failure (ended()).
+  Result<void> Poll();
+
+  // The newest frame's pose, or nullopt before the first frame.
+  const std::optional<Pose>& pose() const { return pose_; }
+  // The poses of the frames in which the capture button went down, in
+  // order, since the last call.
+  std::vector<Pose> TakeCapturedPoses();
+  // A recording (or the virtual puppet's session) has played to its end.
+  bool ended() const { return ended_; }
+  int64_t frames() const { return frames_; }
+  const std::string& uri() const { return uri_; }
+
+ private:
+  LivePuppet() = default;
+
+  std::string uri_;
+  const Skeleton* skeleton_ = nullptr;
+  std::unique_ptr<Clock> clock_;
+  std::unique_ptr<InputDevice> device_;
+  std::optional<PuppetMapper> mapper_;
+  uint32_t mapped_generation_ = 0;
+  std::optional<Pose> pose_;
+  std::vector<Pose> captured_;
+  int64_t frames_ = 0;
+  bool ended_ = false;
+};
+
+}  // namespace pb::gui
