@@ -50,13 +50,18 @@ Result<void> LivePuppet::Poll() {
     }
     Pose pose = pose_ ? *pose_ : Pose::Rest(*skeleton_);
     if (!mapper_->Apply(f.frame, &pose)) continue;  // a frame that does not fit the layout
-    if (f.buttons_pressed & puppet::kButtonCapture) captured_.push_back(pose);
+    if (f.buttons_pressed & puppet::kButtonCapture) {
+      presses_.push_back(PuppetPress{PuppetPress::Button::kCapture, pose});
+    }
+    if (f.buttons_pressed & puppet::kButtonUndo) {
+      presses_.push_back(PuppetPress{PuppetPress::Button::kUndo, pose});
+    }
     pose_ = std::move(pose);
     ++frames_;
   }
   return {};
 }
 
-std::vector<Pose> LivePuppet::TakeCapturedPoses() { return std::exchange(captured_, {}); }
+std::vector<PuppetPress> LivePuppet::TakePresses() { return std::exchange(presses_, {}); }
 
 }  // namespace pb::gui

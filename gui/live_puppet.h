@@ -2,9 +2,10 @@
 //
 // The studio's frame loop calls Poll() once a frame: it takes what the
 // device has ready without waiting, maps the newest frame onto the skeleton
-// (devices/puppet_mapper.h, as `posebridge replay` does) and keeps the pose
-// of every frame in which the puppet's capture button went down, which the
-// studio turns into key poses. Opening goes through OpenDevice (simulators/open_device.h), so
+// (devices/puppet_mapper.h, as `posebridge replay` does) and keeps, in
+// order, the presses of the puppet's capture button (with the pose of the
+// frame it went down in) and of its undo button, which the studio turns
+// into key poses and undos. Opening goes through OpenDevice (simulators/open_device.h), so
 // every URI that `posebridge capture --device` takes works here: a real
 // puppet (hid:, hidraw:), a recording (replay:FILE) or sim:virtual-puppet.
 //
@@ -27,6 +28,13 @@
 
 namespace pb::gui {
 
+// A press of one of the puppet's buttons.
+struct PuppetPress {
+  enum class Button { kCapture, kUndo };
+  Button button = Button::kCapture;
+  Pose pose;  // the pose of the frame the button went down in
+};
+
 class LivePuppet {
  public:
   // Opens `uri` for `skeleton` (borrowed: it must outlive the puppet).
@@ -45,9 +53,9 @@ class LivePuppet {
 
   // The newest frame's pose, or nullopt before the first frame.
   const std::optional<Pose>& pose() const { return pose_; }
-  // The poses of the frames in which the capture button went down, in
-  // order, since the last call.
-  std::vector<Pose> TakeCapturedPoses();
+  // The presses since the last call, in order (capture before undo within
+  // one frame).
+  std::vector<PuppetPress> TakePresses();
   // A recording (or the virtual puppet's session) has played to its end.
   bool ended() const { return ended_; }
   int64_t frames() const { return frames_; }
@@ -63,7 +71,7 @@ class LivePuppet {
   std::optional<PuppetMapper> mapper_;
   uint32_t mapped_generation_ = 0;
   std::optional<Pose> pose_;
-  std::vector<Pose> captured_;
+  std::vector<PuppetPress> presses_;
   int64_t frames_ = 0;
   bool ended_ = false;
 };

@@ -51,7 +51,8 @@ the view buttons for the front, side and top views of 'posebridge render'.
 
 Editing: 'Set key' makes the pose shown the element's key pose at the
 video frame nearest to the time (replacing a key on that frame); 'Delete
-key' takes that frame's key away. Every edit is saved at once, atomically,
+key' takes that frame's key away; Undo (Ctrl+Z, or the puppet's undo
+button) and Redo (Ctrl+Y) step through the edits. Every edit is saved at once, atomically,
 to A.anvil, or to -o OUT.anvil (then A.anvil stays as it was). New keys
 are numbered at the frame rate the file's keys show (else 25), or --fps F.
 
@@ -63,7 +64,7 @@ are numbered at the frame rate the file's keys show (else 25), or --fps F.
 --size     the window, default 1280x800
 --script   actions to run, one a line, one per frame (select TRACK INDEX,
            time S, interpolation I, play, pause, advance S, view V,
-           orbit DX DY, zoom F, key, delete-key, live on|off,
+           orbit DX DY, zoom F, key, delete-key, undo, redo, live on|off,
            wait-puppet, panels on|off, screenshot FILE.png, quit); a
            script reads the puppet only during wait-puppet, which runs
            frames until its recording has ended
@@ -153,6 +154,15 @@ void Panels(StudioModel& model, const LivePuppet* puppet, Status* status, int wi
     ImGui::EndDisabled();
     ImGui::SameLine();
     ImGui::TextDisabled(key ? "a key on this frame" : "no key on this frame");
+    ImGui::BeginDisabled(!model.can_undo());
+    if (ImGui::Button("Undo")) Edited(model.Undo(), "undone, saved", status);
+    ImGui::EndDisabled();
+    ImGui::SameLine();
+    ImGui::BeginDisabled(!model.can_redo());
+    if (ImGui::Button("Redo")) Edited(model.Redo(), "redone, saved", status);
+    ImGui::EndDisabled();
+    ImGui::SameLine();
+    ImGui::TextDisabled("Ctrl+Z, Ctrl+Y");
   }
   if (puppet != nullptr) {
     ImGui::Separator();
@@ -297,15 +307,23 @@ int Run(const Options& options) {
       } else {
         model.SetLivePose(puppet->pose());
         // The puppet's capture button keys the pose of its frame, as in
-        // `posebridge capture`, at the studio's time.
+        // `posebridge capture`, at the studio's time; its undo button takes
+        // the last edit back.
         bool key_failed = false;
-        for (const Pose& captured : puppet->TakeCapturedPoses()) {
-          auto t = model.SetKey(captured);
+        for (const PuppetPress& press : puppet->TakePresses()) {
+          Result<void> done;
           char buf[96];
-          std::snprintf(buf, sizeof buf, "puppet key at %.3f s, saved", t ? *t : 0.0);
-          Edited(t ? Result<void>() : Result<void>(Fail(t.error())), buf, &edit_status);
-          if (!t) {
-            std::cerr << "posebridge-studio: " << t.error().ToString() << '\n';
+          if (press.button == PuppetPress::Button::kCapture) {
+            auto t = model.SetKey(press.pose);
+            std::snprintf(buf, sizeof buf, "puppet key at %.3f s, saved", t ? *t : 0.0);
+            if (!t) done = Fail(t.error());
+          } else {
+            done = model.Undo();
+            std::snprintf(buf, sizeof buf, "puppet undo, saved");
+          }
+          Edited(done, buf, &edit_status);
+          if (!done) {
+            std::cerr << "posebridge-studio: " << done.error().ToString() << '\n';
             key_failed = true;
           }
         }
@@ -359,6 +377,17 @@ int Run(const Options& options) {
     ImGui_ImplOpenGL3_NewFrame();
     ImGui_ImplGlfw_NewFrame();
     ImGui::NewFrame();
+    // Ctrl+Z and Ctrl+Y (or Ctrl+Shift+Z): undo and redo.
+    if (!io.WantCaptureKeyboard && io.KeyCtrl) {
+      const bool z = ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Z), false);
+      const bool y = ImGui::IsKeyPressed(ImGui::GetKeyIndex(ImGuiKey_Y), false);
+      if (z && !io.KeyShift && model.can_undo()) {
+        Edited(model.Undo(), "undone, saved", &edit_status);
+      }
+      if ((y || (z && io.KeyShift)) && model.can_redo()) {
+        Edited(model.Redo(), "redone, saved", &edit_status);
+      }
+    }
     if (!io.WantCaptureMouse) {
       if (ImGui::IsMouseDragging(ImGuiMouseButton_Left) ||
           ImGui::IsMouseDragging(ImGuiMouseButton_Right)) {

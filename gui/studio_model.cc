@@ -54,6 +54,8 @@ Result<void> StudioModel::Open(const std::string& anvil_path) {
   doc_ = std::move(*doc);
   fps_ = std::isfinite(fps) && fps > 0.0 && fps <= 1000.0 ? fps : 25.0;
   unsaved_ = false;
+  undo_.clear();
+  redo_.clear();
   elements_ = std::move(elements);
   tracks_ = std::move(tracks);
   selected_.reset();
@@ -161,6 +163,32 @@ Result<void> StudioModel::Save() {
   return {};
 }
 
+void StudioModel::Remember(KeyPoseTrack before) {
+  constexpr size_t kMaxUndo = 1000;
+  if (undo_.size() == kMaxUndo) undo_.erase(undo_.begin());
+  undo_.push_back(Edit{*selected_, std::move(before), time_s_});
+  redo_.clear();
+}
+
+Result<void> StudioModel::Restore(std::vector<Edit>* from, std::vector<Edit>* to,
+                                  const char* what) {
+  if (from->empty()) return Fail(ErrorCode::kNotFound, std::string("nothing to ") + what);
+  Edit edit = std::move(from->back());
+  from->pop_back();
+  to->push_back(Edit{edit.element, tracks_[edit.element], edit.time_s});
+  tracks_[edit.element] = std::move(edit.keys);
+  selected_ = edit.element;
+  UpdateElement(edit.element);
+  time_s_ = std::clamp(edit.time_s, elements_[edit.element].range_start_s,
+                       elements_[edit.element].range_end_s);
+  UpdatePose();
+  return Save();
+}
+
+Result<void> StudioModel::Undo() { return Restore(&undo_, &redo_, "undo"); }
+
+Result<void> StudioModel::Redo() { return Restore(&redo_, &undo_, "redo"); }
+
 Result<double> StudioModel::SetKey() { return PutKey(nullptr); }
 
 Result<double> StudioModel::SetKey(const Pose& pose) { return PutKey(&pose); }
@@ -181,15 +209,13 @@ Result<double> StudioModel::PutKey(const Pose* given) {
   UpdatePose();
   KeyPose key{time_s_, frame, given != nullptr ? *given : pose()};
   KeyPoseTrack& track = tracks_[*selected_];
-  std::optional<KeyPose> replaced;
-  if (const std::optional<size_t> at = KeyAtTime()) {
-    replaced = track.keys()[*at];
-    track.Remove(*at);
-  }
+  const KeyPoseTrack before = track;
+  if (const std::optional<size_t> at = KeyAtTime()) track.Remove(*at);
   if (auto inserted = track.Insert(skeleton_, key); !inserted) {
-    if (replaced) (void)track.Insert(skeleton_, *replaced);
+    track = before;
     return Fail(inserted.error());
   }
+  Remember(before);
   UpdateElement(*selected_);
   UpdatePose();
   if (auto saved = Save(); !saved) return Fail(saved.error());
@@ -209,6 +235,7 @@ Result<void> StudioModel::DeleteKey() {
                 "the element's only key pose stays (an element keeps one; remove the element "
                 "in ANVIL)");
   }
+  Remember(track);
   track.Remove(*at);
   UpdateElement(*selected_);
   UpdatePose();
@@ -321,20 +348,23 @@ Result<std::vector<StudioAction>> ParseStudioScript(std::string_view text,
       a.kind = StudioAction::Kind::kLive;
       a.on = w[1] == "on";
     } else if (verb == "play" || verb == "pause" || verb == "quit" || verb == "key" ||
-               verb == "delete-key" || verb == "wait-puppet") {
+               verb == "delete-key" || verb == "undo" || verb == "redo" ||
+               verb == "wait-puppet") {
       if (!want(0)) return fail("takes no argument");
       a.kind = verb == "play"         ? StudioAction::Kind::kPlay
                : verb == "pause"      ? StudioAction::Kind::kPause
                : verb == "key"        ? StudioAction::Kind::kKey
                : verb == "delete-key" ? StudioAction::Kind::kDeleteKey
+               : verb == "undo"       ? StudioAction::Kind::kUndo
+               : verb == "redo"       ? StudioAction::Kind::kRedo
                : verb == "wait-puppet" ? StudioAction::Kind::kWaitPuppet
                                       : StudioAction::Kind::kQuit;
     } else {
       return Fail(Error{ErrorCode::kParse,
                         "unknown action '" + verb +
                             "' (select, time, interpolation, play, pause, advance, view, orbit, "
-                            "zoom, key, delete-key, live, wait-puppet, panels, screenshot, "
-                            "quit)",
+                            "zoom, key, delete-key, undo, redo, live, wait-puppet, panels, "
+                            "screenshot, quit)",
                         file_for_errors,
                         line_no,
                         0,
@@ -388,6 +418,10 @@ Result<void> ApplyStudioAction(const StudioAction& action, int width, int height
     }
     case StudioAction::Kind::kDeleteKey:
       return model->DeleteKey();
+    case StudioAction::Kind::kUndo:
+      return model->Undo();
+    case StudioAction::Kind::kRedo:
+      return model->Redo();
     case StudioAction::Kind::kLive:
       model->SetLive(action.on);
       return {};

@@ -74,6 +74,16 @@ class StudioModel {
   // and saves. Fails with kNotFound when no key is on that frame, and with
   // kInvalidArgument for the element's only key (an element keeps one).
   Result<void> DeleteKey();
+  // Takes the last edit back (SetKey or DeleteKey, of any element: that
+  // element is selected again, at the edit's time) and saves; Redo does it
+  // again. An edit clears what Redo would do. Fails with kNotFound when
+  // there is nothing to take back (or redo), and with the save's error
+  // (the undo is kept, as an edit is). The last 1000 edits are kept.
+  Result<void> Undo();
+  Result<void> Redo();
+  bool can_undo() const { return !undo_.empty(); }
+  bool can_redo() const { return !redo_.empty(); }
+
   // The selected element's key on the frame nearest to time_s(), if any.
   std::optional<size_t> KeyAtTime() const;
   const KeyPoseTrack* selected_keys() const {
@@ -138,6 +148,17 @@ class StudioModel {
  private:
   void UpdatePose();
   void UpdateElement(size_t i);
+  // An edit of the selected element: its keys before it go on the undo
+  // list, and what Redo would do is gone.
+  void Remember(KeyPoseTrack before);
+  // Undo's and Redo's work: `from`'s last entry swapped in, its inverse on
+  // `to`.
+  struct Edit {
+    size_t element = 0;
+    KeyPoseTrack keys;  // the element's keys before the edit
+    double time_s = 0.0;
+  };
+  Result<void> Restore(std::vector<Edit>* from, std::vector<Edit>* to, const char* what);
   // SetKey's work: `pose`, or pose() at the frame's time when null.
   Result<double> PutKey(const Pose* pose);
   Result<void> Save();
@@ -147,6 +168,7 @@ class StudioModel {
   std::string save_path_;
   double fps_ = 25.0;
   bool unsaved_ = false;
+  std::vector<Edit> undo_, redo_;
   std::optional<Pose> live_pose_;
   bool live_ = false;
   std::optional<FigureMeshes> meshes_;
@@ -166,7 +188,7 @@ class StudioModel {
 // do, one action a line, run one per frame:
 //   select TRACK INDEX | time S | interpolation slerp|nlerp|spline |
 //   play | pause | advance S | view front|side|top | orbit DX DY | zoom F |
-//   key | delete-key | live on|off | wait-puppet |
+//   key | delete-key | undo | redo | live on|off | wait-puppet |
 //   panels on|off | screenshot FILE.png | quit
 // (key: SetKey; delete-key: DeleteKey; wait-puppet: the studio's loop runs
 // frames until the puppet's recording has ended, and reads the puppet only
@@ -185,6 +207,8 @@ struct StudioAction {
     kZoom,
     kKey,
     kDeleteKey,
+    kUndo,
+    kRedo,
     kLive,
     kWaitPuppet,
     kPanels,

@@ -10,6 +10,8 @@
 #include "core/skeleton/default_humanoid.h"
 #include "gui/image.h"
 #include "gui/live_puppet.h"
+#include "protocols/hid/hid_recording.h"
+#include "simulators/virtual_puppet.h"
 #include "gui/studio_model.h"
 #include "tests/helpers/test_data.h"
 
@@ -222,6 +224,50 @@ TEST(StudioModel, SetsAndDeletesKeysOnFramesAndSavesEveryEdit) {
   EXPECT_EQ(Keys(model).size(), 1u);
 }
 
+// Undo and redo step through the edits of any element, each saved.
+TEST(StudioModel, UndoAndRedoStepThroughTheEditsAndSaveEach) {
+  const std::string dir = testing::TempDir("studio-undo");
+  const std::string path = EditableCopy(dir);
+  StudioModel model(DefaultHumanoid());
+  ASSERT_TRUE(model.Open(path).has_value());
+  EXPECT_FALSE(model.can_undo());
+  EXPECT_EQ(model.Undo().error().code, ErrorCode::kNotFound);
+  EXPECT_EQ(model.Redo().error().code, ErrorCode::kNotFound);
+  ASSERT_TRUE(model.Select("gesture", 0).has_value());
+  const KeyPoseTrack original0 = Keys(model);
+  model.SetTime(1.3);
+  ASSERT_TRUE(model.SetKey().has_value());  // edit 1: element 0, a key at 1.32 s
+  const KeyPoseTrack keyed0 = Keys(model);
+  ASSERT_TRUE(model.Select("gesture", 1).has_value());
+  const KeyPoseTrack original1 = Keys(model);
+  model.SetTime(3.2);
+  ASSERT_TRUE(model.DeleteKey().has_value());  // edit 2: element 1 loses its 3.2 s key
+  ASSERT_EQ(Keys(model).size(), original1.size() - 1);
+
+  ASSERT_TRUE(model.Undo().has_value());  // edit 2 back
+  EXPECT_EQ(Keys(model).size(), original1.size());
+  EXPECT_EQ(model.time_s(), 3.2);
+  // On disk: element 1 as it was, element 0 still with its new key.
+  ExpectFileHolds(path, kAnvil, "gesture", 0, keyed0);
+  ASSERT_TRUE(model.Undo().has_value());  // edit 1 back: element 0 is selected again
+  EXPECT_EQ(model.elements()[*model.selected()].index, 0);
+  EXPECT_EQ(Keys(model).size(), original0.size());
+  EXPECT_EQ(ReadFile(path).value_or(""), ReadFile(kAnvil).value_or("x"));
+  EXPECT_FALSE(model.can_undo());
+  ASSERT_TRUE(model.can_redo());
+
+  ASSERT_TRUE(model.Redo().has_value());  // edit 1 again
+  EXPECT_EQ(Keys(model).size(), keyed0.size());
+  ExpectFileHolds(path, kAnvil, "gesture", 0, keyed0);
+  // A new edit drops what Redo would have done (edit 2).
+  model.SetTime(2.0);
+  ASSERT_TRUE(model.SetKey().has_value());
+  EXPECT_FALSE(model.can_redo());
+  EXPECT_EQ(model.Redo().error().code, ErrorCode::kNotFound);
+  ASSERT_TRUE(model.Undo().has_value());
+  ExpectFileHolds(path, kAnvil, "gesture", 0, keyed0);
+}
+
 TEST(StudioModel, AnEditThatCannotBeSavedIsKeptAndSavedWithTheNext) {
   const std::string dir = testing::TempDir("studio-unsaved");
   const std::string path = EditableCopy(dir);
@@ -290,7 +336,10 @@ TEST(LivePuppet, TakesThePosesOfTheCapturePressesAsCaptureDoes) {
   std::vector<Pose> captured;
   for (int polls = 0; polls < 1000 && !puppet->ended(); ++polls) {
     ASSERT_TRUE(puppet->Poll().has_value());
-    for (Pose& p : puppet->TakeCapturedPoses()) captured.push_back(std::move(p));
+    for (PuppetPress& p : puppet->TakePresses()) {
+      EXPECT_EQ(p.button, PuppetPress::Button::kCapture);
+      captured.push_back(std::move(p.pose));
+    }
   }
   ASSERT_TRUE(puppet->ended());
   EXPECT_EQ(puppet->frames(), 201);
@@ -300,8 +349,27 @@ TEST(LivePuppet, TakesThePosesOfTheCapturePressesAsCaptureDoes) {
   }
   ASSERT_TRUE(puppet->pose().has_value());
   ExpectSamePose(*puppet->pose(), last.keys()[0].pose, "the last frame");
-  EXPECT_TRUE(puppet->TakeCapturedPoses().empty());
+  EXPECT_TRUE(puppet->TakePresses().empty());
   ASSERT_TRUE(puppet->Poll().has_value());  // after the end: nothing more
+
+  // The undo button, in order among the captures: the wave session with
+  // undo pressed at 2.2 s, between the presses at 1.8 and 2.6 s.
+  PuppetScript script = WaveScript();
+  script.undo_presses_s = {2.2};
+  auto recording = RecordVirtualPuppet(DefaultPuppetSpec(), script);
+  ASSERT_TRUE(recording.has_value());
+  const std::string hid = dir + "/undo.hid";
+  ASSERT_TRUE(WriteFileAtomic(hid, SerializeHidRecording(*recording)).has_value());
+  auto replayed = LivePuppet::Open("replay:" + hid, skeleton, fast);
+  ASSERT_TRUE(replayed.has_value()) << replayed.error().ToString();
+  std::vector<PuppetPress::Button> buttons;
+  for (int polls = 0; polls < 1000 && !replayed->ended(); ++polls) {
+    ASSERT_TRUE(replayed->Poll().has_value());
+    for (const PuppetPress& p : replayed->TakePresses()) buttons.push_back(p.button);
+  }
+  using B = PuppetPress::Button;
+  EXPECT_EQ(buttons, (std::vector<B>{B::kCapture, B::kCapture, B::kUndo, B::kCapture,
+                                     B::kCapture}));
 
   auto missing = LivePuppet::Open("replay:" + dir + "/none.hid", skeleton, fast);
   ASSERT_FALSE(missing.has_value());
@@ -324,9 +392,12 @@ TEST(StudioScript, ReadsEveryActionAndNamesTheLineOfABadOne) {
   EXPECT_FALSE((*s)[9].on);
   EXPECT_EQ((*s)[10].text, "a.png");
   EXPECT_EQ((*s)[11].kind, StudioAction::Kind::kQuit);
-  auto edits = ParseStudioScript("key\ndelete-key\nlive off\nwait-puppet\n", "e.txt");
+  auto edits =
+      ParseStudioScript("key\ndelete-key\nlive off\nwait-puppet\nundo\nredo\n", "e.txt");
   ASSERT_TRUE(edits.has_value()) << edits.error().ToString();
-  ASSERT_EQ(edits->size(), 4u);
+  ASSERT_EQ(edits->size(), 6u);
+  EXPECT_EQ((*edits)[4].kind, StudioAction::Kind::kUndo);
+  EXPECT_EQ((*edits)[5].kind, StudioAction::Kind::kRedo);
   EXPECT_EQ((*edits)[0].kind, StudioAction::Kind::kKey);
   EXPECT_EQ((*edits)[1].kind, StudioAction::Kind::kDeleteKey);
   EXPECT_EQ((*edits)[2].kind, StudioAction::Kind::kLive);
