@@ -17,6 +17,9 @@ Result<LivePuppet> LivePuppet::Open(const std::string& uri, const Skeleton& skel
   puppet.clock_ = std::make_unique<SteadyClock>();
   OpenOptions options;
   options.replay = replay;
+  options.reconnect_options.notify = [notes = puppet.notes_](const std::string& note) {
+    notes->push_back(note);
+  };
   auto device = OpenDevice(uri, *puppet.clock_, options);
   if (!device) return Fail(device.error());
   puppet.device_ = std::move(*device);
@@ -33,6 +36,16 @@ Result<void> LivePuppet::Poll() {
   for (int taken = 0; !ended_ && taken < 4096; ++taken) {
     auto event = device_->Next(std::chrono::microseconds(0));
     if (!event) return Fail(event.error());
+    // While a live puppet is unplugged, the device (a ReconnectingDevice)
+    // has no layout: nothing it showed is current.
+    if (device_->joint_layout() != nullptr) {
+      had_layout_ = true;
+      away_ = false;
+    } else if (had_layout_ && !away_) {
+      away_ = true;
+      pose_.reset();
+      mapper_.reset();
+    }
     if (!event->has_value()) return {};
     if (std::holds_alternative<EndOfStream>(**event)) {
       ended_ = true;
@@ -61,6 +74,8 @@ Result<void> LivePuppet::Poll() {
   }
   return {};
 }
+
+std::vector<std::string> LivePuppet::TakeNotes() { return std::exchange(*notes_, {}); }
 
 std::vector<PuppetPress> LivePuppet::TakePresses() { return std::exchange(presses_, {}); }
 

@@ -58,6 +58,13 @@ class LivePuppet {
   std::vector<PuppetPress> TakePresses();
   // A recording (or the virtual puppet's session) has played to its end.
   bool ended() const { return ended_; }
+  // The puppet was unplugged and is waited for (it is opened again when it
+  // comes back); pose() is nullopt meanwhile, so that a stale pose is not
+  // keyed.
+  bool away() const { return away_; }
+  // What the device said of losses and returns since the last call
+  // ("device unplugged at t=3.0 s; waiting for it", "back after 1.2 s").
+  std::vector<std::string> TakeNotes();
   int64_t frames() const { return frames_; }
   const std::string& uri() const { return uri_; }
 
@@ -74,6 +81,12 @@ class LivePuppet {
   std::vector<PuppetPress> presses_;
   int64_t frames_ = 0;
   bool ended_ = false;
+  bool away_ = false;
+  bool had_layout_ = false;
+  // Filled by the device's reconnect notices; shared with the callback the
+  // device holds, so that moving the puppet leaves it valid.
+  std::shared_ptr<std::vector<std::string>> notes_ =
+      std::make_shared<std::vector<std::string>>();
 };
 
 }  // namespace pb::gui

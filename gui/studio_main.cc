@@ -19,6 +19,7 @@
 #include <imgui_impl_opengl3.h>
 
 #include <charconv>
+#include <filesystem>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -130,8 +131,8 @@ void Panels(StudioModel& model, const LivePuppet* puppet, Status* status, int wi
     }
     const PoseElement& e = elements[current];
     double t = model.time_s();
-    if (ImGui::SliderScalar("time (s)", ImGuiDataType_Double, &t, &e.first_key_s, &e.last_key_s,
-                            "%.3f")) {
+    if (ImGui::SliderScalar("time (s)", ImGuiDataType_Double, &t, &e.range_start_s,
+                            &e.range_end_s, "%.3f")) {
       model.SetTime(t);
     }
     if (ImGui::Button(model.playing() ? "Pause" : "Play")) model.SetPlaying(!model.playing());
@@ -163,6 +164,9 @@ void Panels(StudioModel& model, const LivePuppet* puppet, Status* status, int wi
     ImGui::EndDisabled();
     ImGui::SameLine();
     ImGui::TextDisabled("Ctrl+Z, Ctrl+Y");
+    ImGui::TextDisabled("frame %lld at %.6g fps (%s)",
+                        static_cast<long long>(std::llround(model.time_s() * model.fps())),
+                        model.fps(), model.fps_source().c_str());
   }
   if (puppet != nullptr) {
     ImGui::Separator();
@@ -171,11 +175,17 @@ void Panels(StudioModel& model, const LivePuppet* puppet, Status* status, int wi
     ImGui::SameLine();
     ImGui::TextWrapped("%s: %lld frames%s", puppet->uri().c_str(),
                        static_cast<long long>(puppet->frames()),
-                       puppet->ended() ? " (ended)" : "");
+                       puppet->ended()  ? " (ended)"
+                       : puppet->away() ? " (unplugged: waiting for it)"
+                                        : "");
   }
   if (!model.save_path().empty()) {
     ImGui::TextDisabled("edits go to %s%s", model.save_path().c_str(),
                         model.unsaved() ? " (NOT saved yet)" : "");
+    if (model.unsaved()) {
+      ImGui::SameLine();
+      if (ImGui::Button("Save again")) Edited(model.SaveAgain(), "saved", status);
+    }
   }
   if (!status->message.empty()) {
     if (status->error) {
@@ -194,6 +204,31 @@ void Panels(StudioModel& model, const LivePuppet* puppet, Status* status, int wi
   ImGui::End();
 }
 
+// -o OUT before any work: its directory is there, it is not a directory,
+// and it is not another annotation the first save would replace (a session
+// started with the same command line yesterday goes on with OUT itself).
+Result<void> CheckOutput(const std::string& out, const std::string& anvil) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path parent = fs::path(out).parent_path();
+  if (!parent.empty() && !fs::is_directory(parent, ec)) {
+    return Fail(ErrorCode::kNotFound, "there is no directory " + parent.string());
+  }
+  if (fs::is_directory(out, ec)) {
+    return Fail(ErrorCode::kInvalidArgument, "is a directory, not a file to write");
+  }
+  if (fs::exists(out, ec) && !fs::equivalent(out, anvil, ec)) {
+    auto there = ReadFile(out);
+    auto original = ReadFile(anvil);
+    if (!there || !original || *there != *original) {
+      return Fail(ErrorCode::kInvalidArgument,
+                  "exists and holds another annotation; open it to go on editing it, or "
+                  "remove it");
+    }
+  }
+  return {};
+}
+
 int Run(const Options& options) {
   auto skeleton = cli::LoadSkeleton(options.skeleton);
   if (!skeleton) {
@@ -210,6 +245,13 @@ int Run(const Options& options) {
                 << "; showing the skeleton without meshes\n";
     } else if (!geometry->meshes.empty()) {
       model.SetMeshes(BindFigureMeshes(std::move(*geometry), collada, model.skeleton()));
+    }
+  }
+  if (!options.output.empty()) {
+    if (auto ok = CheckOutput(options.output, options.anvil); !ok) {
+      std::cerr << "posebridge-studio: -o " << options.output << ": " << ok.error().message
+                << '\n';
+      return 1;
     }
   }
   if (!options.anvil.empty()) {
@@ -284,7 +326,21 @@ int Run(const Options& options) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
         .count();
   };
-  while (!(*window)->ShouldClose()) {
+  // Closing with an edit a save did not write: one more save; when that
+  // fails too, the window stays open once, saying so.
+  bool warned_unsaved = false;
+  const auto may_close = [&]() {
+    if (!model.unsaved()) return true;
+    auto saved = model.SaveAgain();
+    if (saved || warned_unsaved) return true;
+    warned_unsaved = true;
+    edit_status = Status{"NOT saved: " + saved.error().ToString() +
+                             ". Save again, or close again to quit without it.",
+                         true};
+    glfwSetWindowShouldClose((*window)->window(), GLFW_FALSE);
+    return false;
+  };
+  while (!(*window)->ShouldClose() || !may_close()) {
     glfwPollEvents();
     const int w = (*window)->width(), h = (*window)->height();
     model.Resize(w, h);
@@ -305,6 +361,10 @@ int Run(const Options& options) {
         puppet.reset();
         model.SetLive(false);
       } else {
+        for (const std::string& note : puppet->TakeNotes()) {
+          std::cerr << "posebridge-studio: " << puppet->uri() << ": " << note << '\n';
+          edit_status = Status{puppet->uri() + ": " + note, puppet->away()};
+        }
         model.SetLivePose(puppet->pose());
         // The puppet's capture button keys the pose of its frame, as in
         // `posebridge capture`, at the studio's time; its undo button takes
@@ -365,7 +425,7 @@ int Run(const Options& options) {
       if (a.kind == StudioAction::Kind::kScreenshot) screenshot = a.text;
       if (auto applied = ApplyStudioAction(a, w, h, &model); !applied) {
         std::cerr << "posebridge-studio: " << options.script << ":" << a.line << ": "
-                  << applied.error().message << '\n';
+                  << applied.error().ToString() << '\n';
         status = 1;
         break;
       }
@@ -423,6 +483,14 @@ int Run(const Options& options) {
     }
     (*window)->SwapBuffers();
   }
+  // The last chance for an edit a save did not write.
+  if (model.unsaved()) {
+    if (auto again = model.SaveAgain(); !again) {
+      std::cerr << "posebridge-studio: quit with edits NOT saved to " << model.save_path()
+                << ": " << again.error().ToString() << '\n';
+      status = 1;
+    }
+  }
   ImGui_ImplOpenGL3_Shutdown();
   ImGui_ImplGlfw_Shutdown();
   ImGui::DestroyContext();
@@ -458,8 +526,9 @@ int main(int argc, char** argv) {
       if (!value(&f)) return pb::gui::UsageError("--fps needs a frame rate");
       double fps = 0.0;
       const auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), fps);
-      if (ec != std::errc() || end != f.data() + f.size() || !(fps > 0.0) || !(fps <= 1000.0)) {
-        return pb::gui::UsageError("--fps wants a frame rate > 0 and <= 1000, not '" + f + "'");
+      if (ec != std::errc() || end != f.data() + f.size() || !(fps >= pb::gui::kMinFps) ||
+          !(fps <= pb::gui::kMaxFps)) {
+        return pb::gui::UsageError("--fps wants a frame rate from 1 to 1000, not '" + f + "'");
       }
       options.fps = fps;
     } else if (a == "--script") {

@@ -38,22 +38,14 @@ Result<void> StudioModel::Open(const std::string& anvil_path) {
       tracks.push_back(std::move(*keys));
     }
   }
-  // The frame rate the keys were numbered at (time 1 s, frame 25: 25 fps).
-  double fps = 25.0;
-  for (const KeyPoseTrack& t : tracks) {
-    for (const KeyPose& k : t.keys()) {
-      if (k.time_s > 0.0 && k.frame > 0) {
-        fps = static_cast<double>(k.frame) / k.time_s;
-        break;
-      }
-    }
-    if (fps != 25.0) break;
-  }
+  const std::optional<double> fps = FileFps(tracks);
   path_ = anvil_path;
   save_path_ = anvil_path;
   doc_ = std::move(*doc);
-  fps_ = std::isfinite(fps) && fps > 0.0 && fps <= 1000.0 ? fps : 25.0;
+  fps_ = fps.value_or(25.0);
+  fps_source_ = fps ? "the file's keys" : "the default: the file's keys show none";
   unsaved_ = false;
+  dirty_.assign(tracks.size(), false);
   undo_.clear();
   redo_.clear();
   elements_ = std::move(elements);
@@ -63,6 +55,36 @@ Result<void> StudioModel::Open(const std::string& anvil_path) {
   if (!elements_.empty()) return Select(0);
   pose_ = Pose::Rest(skeleton_);
   return {};
+}
+
+std::optional<double> FileFps(const std::vector<KeyPoseTrack>& tracks) {
+  // The key with the largest frame gives the rate most precisely.
+  const KeyPose* top = nullptr;
+  for (const KeyPoseTrack& t : tracks) {
+    for (const KeyPose& k : t.keys()) {
+      if (k.frame > 0 && k.time_s > 0.0 && (top == nullptr || k.frame > top->frame)) top = &k;
+    }
+  }
+  if (top == nullptr) return std::nullopt;
+  double fps = static_cast<double>(top->frame) / top->time_s;
+  // A video rate, when it is one to within 0.5 % (1.7999999999999998 s at
+  // frame 45 is 25 fps): the nearest one (29.97 and 30 are 0.1 % apart).
+  double nearest = fps, gap = 0.005;
+  for (const double standard : {23.976, 24.0, 25.0, 29.97, 30.0, 48.0, 50.0, 59.94, 60.0}) {
+    if (std::abs(fps - standard) / standard <= gap) {
+      gap = std::abs(fps - standard) / standard;
+      nearest = standard;
+    }
+  }
+  fps = nearest;
+  if (!std::isfinite(fps) || fps < kMinFps || fps > kMaxFps) return std::nullopt;
+  // Every key within a frame of where that rate puts it, or it is no rate.
+  for (const KeyPoseTrack& t : tracks) {
+    for (const KeyPose& k : t.keys()) {
+      if (std::abs(std::llround(k.time_s * fps) - k.frame) > 1) return std::nullopt;
+    }
+  }
+  return fps;
 }
 
 Result<void> StudioModel::Select(size_t i) {
@@ -121,7 +143,10 @@ void StudioModel::UpdatePose() {
 }
 
 void StudioModel::SetFps(double fps) {
-  if (std::isfinite(fps) && fps > 0.0) fps_ = fps;
+  if (std::isfinite(fps) && fps >= kMinFps && fps <= kMaxFps) {
+    fps_ = fps;
+    fps_source_ = "set";
+  }
 }
 
 void StudioModel::SetLivePose(std::optional<Pose> pose) { live_pose_ = std::move(pose); }
@@ -132,10 +157,15 @@ std::optional<size_t> StudioModel::KeyAtTime() const {
   if (!selected_) return std::nullopt;
   const int64_t frame = std::llround(time_s_ * fps_);
   const std::span<const KeyPose> keys = tracks_[*selected_].keys();
+  std::optional<size_t> nearest;
   for (size_t i = 0; i < keys.size(); ++i) {
-    if (std::llround(keys[i].time_s * fps_) == frame) return i;
+    if (std::llround(keys[i].time_s * fps_) != frame) continue;
+    if (!nearest ||
+        std::abs(keys[i].time_s - time_s_) < std::abs(keys[*nearest].time_s - time_s_)) {
+      nearest = i;
+    }
   }
-  return std::nullopt;
+  return nearest;
 }
 
 void StudioModel::UpdateElement(size_t i) {
@@ -149,21 +179,30 @@ void StudioModel::UpdateElement(size_t i) {
 }
 
 Result<void> StudioModel::Save() {
-  const PoseElement& e = elements_[*selected_];
-  if (auto written = doc_->WriteKeyPoses(skeleton_, e.track, e.index, tracks_[*selected_]);
-      !written) {
-    unsaved_ = true;
-    return Fail(written.error());
+  for (size_t i = 0; i < elements_.size(); ++i) {
+    if (!dirty_[i]) continue;
+    const PoseElement& e = elements_[i];
+    if (auto written = doc_->WriteKeyPoses(skeleton_, e.track, e.index, tracks_[i]); !written) {
+      unsaved_ = true;
+      return Fail(written.error());
+    }
   }
   if (auto saved = doc_->Save(save_path_); !saved) {
     unsaved_ = true;
     return Fail(saved.error());
   }
+  dirty_.assign(elements_.size(), false);
   unsaved_ = false;
   return {};
 }
 
+Result<void> StudioModel::SaveAgain() {
+  if (!doc_) return Fail(ErrorCode::kInvalidArgument, "no annotation is open");
+  return Save();
+}
+
 void StudioModel::Remember(KeyPoseTrack before) {
+  dirty_[*selected_] = true;
   constexpr size_t kMaxUndo = 1000;
   if (undo_.size() == kMaxUndo) undo_.erase(undo_.begin());
   undo_.push_back(Edit{*selected_, std::move(before), time_s_});
@@ -177,6 +216,7 @@ Result<void> StudioModel::Restore(std::vector<Edit>* from, std::vector<Edit>* to
   from->pop_back();
   to->push_back(Edit{edit.element, tracks_[edit.element], edit.time_s});
   tracks_[edit.element] = std::move(edit.keys);
+  dirty_[edit.element] = true;
   selected_ = edit.element;
   UpdateElement(edit.element);
   time_s_ = std::clamp(edit.time_s, elements_[edit.element].range_start_s,
@@ -199,18 +239,39 @@ Result<double> StudioModel::PutKey(const Pose* given) {
   }
   if (given == nullptr && live_ && !live_pose_) {
     return Fail(ErrorCode::kNotFound,
-                "live, but the puppet has sent no pose yet (turn live off to key the pose "
-                "shown)");
+                "live, but there is no pose from the puppet (none sent yet, or it is "
+                "unplugged); turn live off to key the pose shown");
   }
-  // On the frame: the time moves there first, so that the pose shown (and
-  // keyed) is the one at the key's own time.
-  const int64_t frame = std::llround(time_s_ * fps_);
-  time_s_ = static_cast<double>(frame) / fps_;
-  UpdatePose();
-  KeyPose key{time_s_, frame, given != nullptr ? *given : pose()};
   KeyPoseTrack& track = tracks_[*selected_];
   const KeyPoseTrack before = track;
-  if (const std::optional<size_t> at = KeyAtTime()) track.Remove(*at);
+  const PoseElement& e = elements_[*selected_];
+  int64_t frame = std::llround(time_s_ * fps_);
+  KeyPose key;
+  if (const std::optional<size_t> at = KeyAtTime()) {
+    // A key on the frame keeps its own time and frame number (a file's keys
+    // need not sit on our frames), and any other key on the frame goes.
+    key.time_s = track.keys()[*at].time_s;
+    key.frame = track.keys()[*at].frame;
+    for (size_t i = track.size(); i-- > 0;) {
+      if (std::llround(track.keys()[i].time_s * fps_) == frame) track.Remove(i);
+    }
+  } else {
+    // On the frame, within the range when a frame of it is there.
+    if (static_cast<double>(frame) / fps_ > e.range_end_s &&
+        static_cast<double>(frame - 1) / fps_ >= e.range_start_s) {
+      --frame;
+    } else if (static_cast<double>(frame) / fps_ < e.range_start_s &&
+               static_cast<double>(frame + 1) / fps_ <= e.range_end_s) {
+      ++frame;
+    }
+    key.time_s = static_cast<double>(frame) / fps_;
+    key.frame = frame;
+  }
+  // The time moves onto the key first, so that the pose shown (and keyed)
+  // is the one at the key's own time.
+  time_s_ = key.time_s;
+  UpdatePose();
+  key.pose = given != nullptr ? *given : pose();
   if (auto inserted = track.Insert(skeleton_, key); !inserted) {
     track = before;
     return Fail(inserted.error());
@@ -223,11 +284,15 @@ Result<double> StudioModel::PutKey(const Pose* given) {
 }
 
 Result<void> StudioModel::DeleteKey() {
+  if (!selected_) return Fail(ErrorCode::kInvalidArgument, "no element is selected");
   const std::optional<size_t> at = KeyAtTime();
+  const PoseElement& e = elements_[*selected_];
   if (!at) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.3f", time_s_);
-    return Fail(ErrorCode::kNotFound, std::string("no key pose on the frame at ") + buf + " s");
+    return Fail(ErrorCode::kNotFound, "track '" + e.track + "' element " +
+                                          std::to_string(e.index) +
+                                          " has no key pose on the frame at " + buf + " s");
   }
   KeyPoseTrack& track = tracks_[*selected_];
   if (track.size() == 1) {

@@ -28,6 +28,10 @@
 
 namespace pb::gui {
 
+// The frame rates the studio takes (--fps, and a file's keys).
+inline constexpr double kMinFps = 1.0;
+inline constexpr double kMaxFps = 1000.0;
+
 // An annotation element that holds key poses.
 struct PoseElement {
   std::string track;
@@ -50,29 +54,35 @@ class StudioModel {
   // open, when the file does not read or one element's poses do not
   // (with the file, line and element path of the error). Edits are saved
   // to `anvil_path` from then on, and new keys are numbered at the frame
-  // rate the file's keys show (frame / time of its first key after 0),
-  // else 25 fps.
+  // rate the file's keys show (FileFps), else 25 fps.
   Result<void> Open(const std::string& anvil_path);
 
   // Where edits are saved (default: the file Open read).
   void SetSavePath(std::string path) { save_path_ = std::move(path); }
   const std::string& save_path() const { return save_path_; }
-  // The video's frame rate, > 0: new keys sit on its frames.
+  // The video's frame rate: new keys sit on its frames. SetFps ignores a
+  // rate outside [kMinFps, kMaxFps].
   double fps() const { return fps_; }
   void SetFps(double fps);
+  // Where fps() comes from, for the panel ("the file's keys", "set", ...).
+  const std::string& fps_source() const { return fps_source_; }
 
   // Sets pose() as the key pose of the selected element at the video frame
-  // nearest to time_s() (which moves there), replacing a key on that frame,
-  // and saves. Fails with kInvalidArgument when nothing is selected, with
-  // kNotFound when live() is on without a live pose yet, and with the save's
-  // error (the edit is kept, and saved with the next one;
-  // the file keeps what it held). Returns the key's time.
+  // nearest to time_s() (within the element's range when it holds a frame),
+  // and saves. A key on that frame is replaced, keeping its own time and
+  // frame number (the nearest one, when several share the frame; the others
+  // go). The time moves onto the key first. Fails with kInvalidArgument
+  // when nothing is selected, with kNotFound when live() is on without a
+  // live pose, and with the save's error (the edit is kept, and saved with
+  // the next save; the file keeps what it held). Returns the key's time.
   Result<double> SetKey();
   // The same with `pose` (a pose the puppet's capture button took).
   Result<double> SetKey(const Pose& pose);
-  // Takes away the selected element's key on the frame nearest to time_s(),
-  // and saves. Fails with kNotFound when no key is on that frame, and with
-  // kInvalidArgument for the element's only key (an element keeps one).
+  // Takes away the selected element's key on the frame nearest to time_s()
+  // (the one nearest to time_s() when several share the frame), and saves.
+  // Fails with kNotFound when no key is on that frame (the message names
+  // the element), and with kInvalidArgument for the element's only key (an
+  // element keeps one) or with nothing selected.
   Result<void> DeleteKey();
   // Takes the last edit back (SetKey or DeleteKey, of any element: that
   // element is selected again, at the edit's time) and saves; Redo does it
@@ -91,6 +101,9 @@ class StudioModel {
   }
   // An edit that the last save did not write (see SetKey).
   bool unsaved() const { return unsaved_; }
+  // Saves every edit again (after a failed save, e.g. to a disk that is
+  // back); fails as a save fails, or with kInvalidArgument with nothing open.
+  Result<void> SaveAgain();
 
   // The puppet's pose (gui/live_puppet.h), shown instead of the key poses
   // while live() is on; nullopt until its first frame.
@@ -167,7 +180,9 @@ class StudioModel {
   std::optional<AnvilAnnotation> doc_;
   std::string save_path_;
   double fps_ = 25.0;
+  std::string fps_source_ = "the default";
   bool unsaved_ = false;
+  std::vector<bool> dirty_;  // per element: edited since the last save
   std::vector<Edit> undo_, redo_;
   std::optional<Pose> live_pose_;
   bool live_ = false;
@@ -183,6 +198,12 @@ class StudioModel {
   View view_ = View::kFront;
   Camera camera_;
 };
+
+// The frame rate `tracks`' keys were numbered at: frame / time of the key
+// with the largest frame (a standard video rate when within 0.5 % of one),
+// when every key lies within one frame of where that rate puts it;
+// nullopt when no key has a frame, or the keys fit no one rate.
+std::optional<double> FileFps(const std::vector<KeyPoseTrack>& tracks);
 
 // One line of a studio script (--script FILE): what the panels' controls
 // do, one action a line, run one per frame:

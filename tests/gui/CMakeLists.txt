@@ -5,4 +5,7 @@ if(PB_HAVE_STUDIO)
   target_compile_definitions(studio_test PRIVATE PB_HAVE_STUDIO)
   add_dependencies(studio_test posebridge-studio)
 endif()
+if(TARGET posebridge)
+  add_dependencies(studio_test posebridge)  # CapturedByCli runs it
+endif()
 pb_add_test(figure_meshes_test SOURCES figure_meshes_test.cc LIBS pb_gui LABELS render)

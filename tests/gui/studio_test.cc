@@ -5,12 +5,14 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <thread>
 
 #include "core/io/file.h"
 #include "core/skeleton/default_humanoid.h"
 #include "gui/image.h"
 #include "gui/live_puppet.h"
 #include "protocols/hid/hid_recording.h"
+#include "simulators/fault_injection.h"
 #include "simulators/virtual_puppet.h"
 #include "gui/studio_model.h"
 #include "tests/helpers/test_data.h"
@@ -224,6 +226,106 @@ TEST(StudioModel, SetsAndDeletesKeysOnFramesAndSavesEveryEdit) {
   EXPECT_EQ(Keys(model).size(), 1u);
 }
 
+KeyPoseTrack TrackAt(const std::vector<std::pair<double, int64_t>>& keys) {
+  const Skeleton skeleton = DefaultHumanoid();
+  KeyPoseTrack track;
+  for (const auto& [t, frame] : keys) {
+    EXPECT_TRUE(track.Insert(skeleton, KeyPose{t, frame, Pose::Rest(skeleton)}).has_value());
+  }
+  return track;
+}
+
+TEST(StudioModel, TakesTheFrameRateTheKeysShowOrNone) {
+  EXPECT_EQ(FileFps({TrackAt({{0.0, 0}, {1.0, 25}, {3.2, 80}})}), 25.0);
+  // As `posebridge capture` writes them: the time of the device's frame.
+  EXPECT_EQ(FileFps({TrackAt({{1.7999999999999998, 45}}), TrackAt({{3.41, 85}})}), 25.0);
+  EXPECT_EQ(FileFps({TrackAt({{1.0, 30}, {2.5, 75}})}), 30.0);
+  EXPECT_EQ(FileFps({TrackAt({{1.001, 30}, {100.1, 3000}})}), 29.97);
+  EXPECT_NEAR(*FileFps({TrackAt({{2.0, 37}})}), 18.5, 1e-12);  // no standard rate
+  EXPECT_EQ(FileFps({TrackAt({{0.0, 0}, {1.0, 0}})}), std::nullopt);  // no frames
+  EXPECT_EQ(FileFps({TrackAt({{1.0, 25}, {2.0, 75}})}), std::nullopt);  // no one rate
+  EXPECT_EQ(FileFps({TrackAt({{1.0, 5000}})}), std::nullopt);  // over 1000 fps
+  EXPECT_EQ(FileFps({}), std::nullopt);
+
+  // A file numbered at 30 fps keys new poses at 30 fps.
+  const std::string dir = testing::TempDir("studio-fps");
+  std::string text = ReadFile(kAnvil).value_or("");
+  for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
+           {"frame=\"25\"", "frame=\"30\""},
+           {"frame=\"40\"", "frame=\"48\""},
+           {"frame=\"55\"", "frame=\"66\""},
+           {"frame=\"70\"", "frame=\"84\""},
+           {"frame=\"80\"", "frame=\"96\""}}) {
+    const size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  }
+  ASSERT_TRUE(WriteFileAtomic(dir + "/thirty.anvil", text).has_value());
+  StudioModel model(DefaultHumanoid());
+  ASSERT_TRUE(model.Open(dir + "/thirty.anvil").has_value());
+  EXPECT_EQ(model.fps(), 30.0);
+  EXPECT_EQ(model.fps_source(), "the file's keys");
+  model.SetTime(1.3);  // frame 39
+  ASSERT_TRUE(model.SetKey().has_value());
+  EXPECT_EQ(Keys(model).keys()[1].frame, 39);
+  EXPECT_EQ(Keys(model).keys()[1].time_s, 1.3);
+  model.SetFps(0.5);  // out of range: ignored
+  EXPECT_EQ(model.fps(), 30.0);
+  model.SetFps(50.0);
+  EXPECT_EQ(model.fps(), 50.0);
+  EXPECT_EQ(model.fps_source(), "set");
+}
+
+// Keys off our frames (a file's own times): replacing one keeps its time
+// and frame and drops any other on the frame; deleting takes the nearest.
+// New keys snap onto frames inside the element's range.
+TEST(StudioModel, KeysOffTheFramesKeepTheirTimesAndNewKeysStayInTheRange) {
+  const std::string dir = testing::TempDir("studio-offframe");
+  const std::string path = EditableCopy(dir);
+  const Skeleton skeleton = DefaultHumanoid();
+  {
+    auto doc = AnvilAnnotation::Load(path);
+    ASSERT_TRUE(doc.has_value());
+    auto keys = doc->ReadKeyPoses(skeleton, "gesture", 0);
+    ASSERT_TRUE(keys.has_value());
+    ASSERT_TRUE(keys->Insert(skeleton, KeyPose{1.012, 25, keys->keys()[1].pose}).has_value());
+    ASSERT_TRUE(keys->Insert(skeleton, KeyPose{1.59, 40, keys->keys()[0].pose}).has_value());
+    ASSERT_TRUE(doc->WriteKeyPoses(skeleton, "gesture", 0, *keys).has_value());
+    ASSERT_TRUE(doc->Save(path).has_value());
+  }
+  StudioModel model(DefaultHumanoid());
+  ASSERT_TRUE(model.Open(path).has_value());
+  ASSERT_EQ(model.fps(), 25.0);
+  ASSERT_EQ(Keys(model).size(), 5u);  // 1, 1.012, 1.59, 1.6, 2.2
+  model.SetTime(1.011);
+  ASSERT_EQ(model.KeyAtTime(), std::optional<size_t>(1));  // 1.012, the nearer
+  ASSERT_TRUE(model.SetKey().has_value());
+  ASSERT_EQ(Keys(model).size(), 4u);  // 1.0 went with it
+  EXPECT_EQ(Keys(model).keys()[0].time_s, 1.012);
+  EXPECT_EQ(Keys(model).keys()[0].frame, 25);
+  EXPECT_EQ(model.time_s(), 1.012);
+  model.SetTime(1.599);
+  ASSERT_TRUE(model.DeleteKey().has_value());  // 1.6, the nearer of 1.59 and 1.6
+  ASSERT_EQ(Keys(model).size(), 3u);
+  EXPECT_EQ(Keys(model).keys()[1].time_s, 1.59);
+  auto none = model.DeleteKey();
+  ASSERT_TRUE(none.has_value());  // then 1.59, the one left on the frame
+  none = model.DeleteKey();
+  ASSERT_FALSE(none.has_value());
+  EXPECT_NE(none.error().message.find("track 'gesture' element 0 has no key pose"),
+            std::string::npos)
+      << none.error().message;
+
+  // At 7 fps the range's end (2.4 s) is frame 16.8: the key goes to frame
+  // 16, inside, not 17 (2.43 s), past the element's end.
+  model.SetFps(7.0);
+  model.SetTime(2.4);
+  auto t = model.SetKey();
+  ASSERT_TRUE(t.has_value());
+  EXPECT_EQ(*t, 16.0 / 7.0);
+  EXPECT_EQ(model.elements()[0].range_end_s, 2.4);
+}
+
 // Undo and redo step through the edits of any element, each saved.
 TEST(StudioModel, UndoAndRedoStepThroughTheEditsAndSaveEach) {
   const std::string dir = testing::TempDir("studio-undo");
@@ -285,6 +387,9 @@ TEST(StudioModel, AnEditThatCannotBeSavedIsKeptAndSavedWithTheNext) {
   EXPECT_TRUE(model.unsaved());
   EXPECT_TRUE(model.KeyAtTime().has_value());  // kept
   EXPECT_EQ(ReadFile(path).value_or(""), original);
+  // Saving again to the same place fails the same way, and keeps the edit.
+  EXPECT_FALSE(model.SaveAgain().has_value());
+  EXPECT_TRUE(model.unsaved());
   // Saved elsewhere, the next edit writes both; the annotation read stays.
   const std::string out = dir + "/out.anvil";
   model.SetSavePath(out);
@@ -370,6 +475,35 @@ TEST(LivePuppet, TakesThePosesOfTheCapturePressesAsCaptureDoes) {
   using B = PuppetPress::Button;
   EXPECT_EQ(buttons, (std::vector<B>{B::kCapture, B::kCapture, B::kUndo, B::kCapture,
                                      B::kCapture}));
+
+  // Unplugged from 2 to 3 s: away, with no pose (so none is keyed), and the
+  // device's notes say so; then back, with poses again.
+  ReplayOptions unplugged = fast;
+  auto plan = ParseFaultPlan("disconnect=2,reconnect=3");
+  ASSERT_TRUE(plan.has_value());
+  unplugged.faults = *plan;
+  auto replug = LivePuppet::Open("replay:" + hid, skeleton, unplugged);
+  ASSERT_TRUE(replug.has_value()) << replug.error().ToString();
+  bool was_away = false, pose_while_away = false, back = false;
+  std::vector<std::string> notes;
+  for (int polls = 0; polls < 100000 && !replug->ended(); ++polls) {
+    ASSERT_TRUE(replug->Poll().has_value());
+    for (std::string& n : replug->TakeNotes()) notes.push_back(std::move(n));
+    if (replug->away()) {
+      was_away = true;
+      pose_while_away = pose_while_away || replug->pose().has_value();
+    } else if (was_away && replug->pose().has_value()) {
+      back = true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  EXPECT_TRUE(replug->ended());
+  EXPECT_TRUE(was_away);
+  EXPECT_FALSE(pose_while_away);
+  EXPECT_TRUE(back);
+  ASSERT_EQ(notes.size(), 2u);
+  EXPECT_NE(notes[0].find("disconnected at t=2.000 s"), std::string::npos) << notes[0];
+  EXPECT_NE(notes[1].find("back after"), std::string::npos) << notes[1];
 
   auto missing = LivePuppet::Open("replay:" + dir + "/none.hid", skeleton, fast);
   ASSERT_FALSE(missing.has_value());
@@ -462,6 +596,7 @@ TEST(StudioProgram, WithoutADisplayItSaysSoAndPointsToRender) {
 TEST(StudioProgram, RejectsBadEditingAndPuppetOptions) {
   const std::string dir = testing::TempDir("studio-options");
   const std::string in = EditableCopy(dir);
+  ASSERT_TRUE(WriteFileAtomic(dir + "/other.anvil", "<annotation/>\n").has_value());
   struct Case {
     std::string args;
     int code;
@@ -470,7 +605,10 @@ TEST(StudioProgram, RejectsBadEditingAndPuppetOptions) {
   const std::vector<Case> cases = {
       {"-o " + dir + "/out.anvil", 2, "-o goes with an annotation to edit"},
       {in + " --fast", 2, "--fast goes with --device"},
-      {in + " --fps 0", 2, "--fps wants a frame rate > 0"},
+      {in + " --fps 0.5", 2, "--fps wants a frame rate from 1 to 1000"},
+      {in + " -o " + dir + "/no/such/dir/out.anvil", 1, "there is no directory"},
+      {in + " -o " + dir, 1, "is a directory"},
+      {in + " -o " + dir + "/other.anvil", 1, "exists and holds another annotation"},
       {in + " --fps 25x", 2, "not '25x'"},
       {in + " --device", 2, "--device needs a URI"},
       {in + " --device replay:" + dir + "/none.hid", 1, "none.hid"},
@@ -486,6 +624,7 @@ TEST(StudioProgram, RejectsBadEditingAndPuppetOptions) {
     EXPECT_NE(err.find(c.message), std::string::npos) << c.args << "\n" << err;
   }
   EXPECT_EQ(ReadFile(in).value_or(""), ReadFile(kAnvil).value_or("x"));
+  EXPECT_EQ(ReadFile(dir + "/other.anvil").value_or(""), "<annotation/>\n");
   EXPECT_FALSE(std::filesystem::exists(dir + "/out.anvil"));
 }
 
@@ -569,7 +708,9 @@ TEST(StudioUnderXvfb, APuppetKeysPosesIntoTheAnnotation) {
   EXPECT_EQ(ReadFile(in).value_or(""), ReadFile(kAnvil).value_or("x"));
 
   const Skeleton skeleton = DefaultHumanoid();
-  auto original = AnvilAnnotation::Load(kAnvil)->ReadKeyPoses(skeleton, "gesture", 1);
+  auto example = AnvilAnnotation::Load(kAnvil);
+  ASSERT_TRUE(example.has_value());
+  auto original = example->ReadKeyPoses(skeleton, "gesture", 1);
   ASSERT_TRUE(original.has_value());
   KeyPoseTrack want = *original;
   ASSERT_TRUE(want.Insert(skeleton, KeyPose{3.0, 75, pressed.keys()[3].pose}).has_value());
