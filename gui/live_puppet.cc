@@ -1,6 +1,8 @@
 #include "gui/live_puppet.h"
 
 #include <chrono>
+#include <string>
+#include <string_view>
 #include <utility>
 #include <variant>
 
@@ -18,7 +20,14 @@ Result<LivePuppet> LivePuppet::Open(const std::string& uri, const Skeleton& skel
   OpenOptions options;
   options.replay = replay;
   options.reconnect_options.notify = [notes = puppet.notes_](const std::string& note) {
-    notes->push_back(note);
+    // The device speaks to a terminal ("... (Ctrl-C stops)"); the studio
+    // is closed with its window.
+    constexpr std::string_view kTerminal = " (Ctrl-C stops)";
+    std::string text = note;
+    if (const size_t at = text.find(kTerminal); at != std::string::npos) {
+      text.erase(at, kTerminal.size());
+    }
+    notes->push_back(std::move(text));
   };
   auto device = OpenDevice(uri, *puppet.clock_, options);
   if (!device) return Fail(device.error());

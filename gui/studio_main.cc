@@ -204,9 +204,11 @@ void Panels(StudioModel& model, const LivePuppet* puppet, Status* status, int wi
   ImGui::End();
 }
 
-// -o OUT before any work: its directory is there, it is not a directory,
-// and it is not another annotation the first save would replace (a session
-// started with the same command line yesterday goes on with OUT itself).
+// -o OUT, checked after the annotation opened and before any work: its
+// directory is there; it is not a directory, a symbolic link (the atomic
+// save would replace the link) or the annotation itself (-o promises to
+// leave that as it is); and it does not hold another annotation that the
+// first save would replace (to go on with yesterday's OUT, open OUT).
 Result<void> CheckOutput(const std::string& out, const std::string& anvil) {
   namespace fs = std::filesystem;
   std::error_code ec;
@@ -214,17 +216,25 @@ Result<void> CheckOutput(const std::string& out, const std::string& anvil) {
   if (!parent.empty() && !fs::is_directory(parent, ec)) {
     return Fail(ErrorCode::kNotFound, "there is no directory " + parent.string());
   }
+  if (fs::is_symlink(fs::symlink_status(out, ec))) {
+    return Fail(ErrorCode::kInvalidArgument,
+                "is a symbolic link; name the file it points to, or another file");
+  }
   if (fs::is_directory(out, ec)) {
     return Fail(ErrorCode::kInvalidArgument, "is a directory, not a file to write");
   }
-  if (fs::exists(out, ec) && !fs::equivalent(out, anvil, ec)) {
-    auto there = ReadFile(out);
-    auto original = ReadFile(anvil);
-    if (!there || !original || *there != *original) {
-      return Fail(ErrorCode::kInvalidArgument,
-                  "exists and holds another annotation; open it to go on editing it, or "
-                  "remove it");
-    }
+  if (!fs::exists(out, ec)) return {};
+  if (fs::equivalent(out, anvil, ec)) {
+    return Fail(ErrorCode::kInvalidArgument,
+                "is the annotation itself; leave -o out to edit it in place");
+  }
+  auto there = ReadFile(out);
+  auto original = ReadFile(anvil);
+  if (!there) return Fail(ErrorCode::kIo, "cannot be read: " + there.error().message);
+  if (!original || *there != *original) {
+    return Fail(ErrorCode::kInvalidArgument,
+                "exists and holds another annotation; open it to go on editing it, or "
+                "remove it");
   }
   return {};
 }
@@ -247,19 +257,19 @@ int Run(const Options& options) {
       model.SetMeshes(BindFigureMeshes(std::move(*geometry), collada, model.skeleton()));
     }
   }
+  if (!options.anvil.empty()) {
+    if (auto opened = model.Open(options.anvil); !opened) {
+      std::cerr << "posebridge-studio: " << opened.error().ToString() << '\n';
+      return 1;
+    }
+  }
   if (!options.output.empty()) {
     if (auto ok = CheckOutput(options.output, options.anvil); !ok) {
       std::cerr << "posebridge-studio: -o " << options.output << ": " << ok.error().message
                 << '\n';
       return 1;
     }
-  }
-  if (!options.anvil.empty()) {
-    if (auto opened = model.Open(options.anvil); !opened) {
-      std::cerr << "posebridge-studio: " << opened.error().ToString() << '\n';
-      return 1;
-    }
-    if (!options.output.empty()) model.SetSavePath(options.output);
+    model.SetSavePath(options.output);
   }
   if (options.fps) model.SetFps(*options.fps);
   std::optional<LivePuppet> puppet;
@@ -342,6 +352,7 @@ int Run(const Options& options) {
   };
   while (!(*window)->ShouldClose() || !may_close()) {
     glfwPollEvents();
+    if (!model.unsaved()) warned_unsaved = false;  // the next failure warns again
     const int w = (*window)->width(), h = (*window)->height();
     model.Resize(w, h);
     // A script reads the puppet only while it waits for it (wait-puppet),
@@ -350,7 +361,34 @@ int Run(const Options& options) {
         !scripted || (warmed_up && next < script.size() &&
                       script[next].kind == StudioAction::Kind::kWaitPuppet);
     if (puppet && read_puppet) {
-      if (auto polled = puppet->Poll(); !polled) {
+      const Result<void> polled = puppet->Poll();
+      for (const std::string& note : puppet->TakeNotes()) {
+        std::cerr << "posebridge-studio: " << puppet->uri() << ": " << note << '\n';
+        edit_status = Status{puppet->uri() + ": " + note, puppet->away()};
+      }
+      model.SetLivePose(puppet->pose());
+      // The puppet's capture button keys the pose of its frame, as in
+      // `posebridge capture`, at the studio's time; its undo button takes
+      // the last edit back. Presses before a failure count too.
+      bool key_failed = false;
+      for (const PuppetPress& press : puppet->TakePresses()) {
+        Result<void> done;
+        char buf[96];
+        if (press.button == PuppetPress::Button::kCapture) {
+          auto t = model.SetKey(press.pose);
+          std::snprintf(buf, sizeof buf, "puppet key at %.3f s, saved", t ? *t : 0.0);
+          if (!t) done = Fail(t.error());
+        } else {
+          done = model.Undo();
+          std::snprintf(buf, sizeof buf, "puppet undo, saved");
+        }
+        Edited(done, buf, &edit_status);
+        if (!done) {
+          std::cerr << "posebridge-studio: " << done.error().ToString() << '\n';
+          key_failed = true;
+        }
+      }
+      if (!polled) {
         const std::string m = puppet->uri() + ": " + polled.error().ToString();
         std::cerr << "posebridge-studio: " << m << '\n';
         if (scripted) {
@@ -360,37 +398,11 @@ int Run(const Options& options) {
         edit_status = Status{m + " (the studio goes on without it)", true};
         puppet.reset();
         model.SetLive(false);
-      } else {
-        for (const std::string& note : puppet->TakeNotes()) {
-          std::cerr << "posebridge-studio: " << puppet->uri() << ": " << note << '\n';
-          edit_status = Status{puppet->uri() + ": " + note, puppet->away()};
-        }
-        model.SetLivePose(puppet->pose());
-        // The puppet's capture button keys the pose of its frame, as in
-        // `posebridge capture`, at the studio's time; its undo button takes
-        // the last edit back.
-        bool key_failed = false;
-        for (const PuppetPress& press : puppet->TakePresses()) {
-          Result<void> done;
-          char buf[96];
-          if (press.button == PuppetPress::Button::kCapture) {
-            auto t = model.SetKey(press.pose);
-            std::snprintf(buf, sizeof buf, "puppet key at %.3f s, saved", t ? *t : 0.0);
-            if (!t) done = Fail(t.error());
-          } else {
-            done = model.Undo();
-            std::snprintf(buf, sizeof buf, "puppet undo, saved");
-          }
-          Edited(done, buf, &edit_status);
-          if (!done) {
-            std::cerr << "posebridge-studio: " << done.error().ToString() << '\n';
-            key_failed = true;
-          }
-        }
-        if (key_failed && scripted) {
-          status = 1;
-          break;
-        }
+        model.SetLivePose(std::nullopt);
+      }
+      if (key_failed && scripted) {
+        status = 1;
+        break;
       }
     }
     std::optional<std::string> screenshot;

@@ -34,6 +34,15 @@ Result<void> StudioModel::Open(const std::string& anvil_path) {
       const double end = e.end_s.value_or(e.time_s.value_or(element.last_key_s));
       element.range_start_s = std::min(start, element.first_key_s);
       element.range_end_s = std::max(end, element.last_key_s);
+      // Frames of times past this would not fit an int64 at kMaxFps.
+      if (!(std::abs(element.range_start_s) <= kMaxTimeS) ||
+          !(std::abs(element.range_end_s) <= kMaxTimeS)) {
+        return Fail(Error{ErrorCode::kUnsupported,
+                          "track '" + track.name + "' element " + std::to_string(e.index) +
+                              ": a time beyond 1e9 s (the studio's limit)",
+                          {}, 0, 0, -1, {}}
+                        .InFile(anvil_path));
+      }
       elements.push_back(element);
       tracks.push_back(std::move(*keys));
     }
@@ -43,7 +52,13 @@ Result<void> StudioModel::Open(const std::string& anvil_path) {
   save_path_ = anvil_path;
   doc_ = std::move(*doc);
   fps_ = fps.value_or(25.0);
-  fps_source_ = fps ? "the file's keys" : "the default: the file's keys show none";
+  bool framed = false;
+  for (const KeyPoseTrack& t : tracks) {
+    for (const KeyPose& k : t.keys()) framed = framed || k.frame != 0;
+  }
+  fps_source_ = fps       ? "the file's keys"
+                : framed ? "the default: the file's key frames fit no one rate"
+                         : "the default: the file's keys have no frame numbers";
   unsaved_ = false;
   dirty_.assign(tracks.size(), false);
   undo_.clear();
@@ -78,10 +93,11 @@ std::optional<double> FileFps(const std::vector<KeyPoseTrack>& tracks) {
   }
   fps = nearest;
   if (!std::isfinite(fps) || fps < kMinFps || fps > kMaxFps) return std::nullopt;
-  // Every key within a frame of where that rate puts it, or it is no rate.
+  // Every key within a frame of where that rate puts it, or it is no rate
+  // (compared in double: a time or frame far out does not overflow).
   for (const KeyPoseTrack& t : tracks) {
     for (const KeyPose& k : t.keys()) {
-      if (std::abs(std::llround(k.time_s * fps) - k.frame) > 1) return std::nullopt;
+      if (!(std::abs(k.time_s * fps - static_cast<double>(k.frame)) <= 1.5)) return std::nullopt;
     }
   }
   return fps;
@@ -153,13 +169,33 @@ void StudioModel::SetLivePose(std::optional<Pose> pose) { live_pose_ = std::move
 
 void StudioModel::SetLive(bool on) { live_ = on; }
 
+int64_t StudioModel::FrameOf(double t_s) const {
+  // Times are within kMaxTimeS (Open), so the product fits an int64.
+  return std::llround(t_s * fps_);
+}
+
+int64_t StudioModel::TargetFrame() const {
+  int64_t frame = FrameOf(time_s_);
+  if (!selected_) return frame;
+  // Within the range, when a frame of it is there.
+  const PoseElement& e = elements_[*selected_];
+  if (static_cast<double>(frame) / fps_ > e.range_end_s &&
+      static_cast<double>(frame - 1) / fps_ >= e.range_start_s) {
+    --frame;
+  } else if (static_cast<double>(frame) / fps_ < e.range_start_s &&
+             static_cast<double>(frame + 1) / fps_ <= e.range_end_s) {
+    ++frame;
+  }
+  return frame;
+}
+
 std::optional<size_t> StudioModel::KeyAtTime() const {
   if (!selected_) return std::nullopt;
-  const int64_t frame = std::llround(time_s_ * fps_);
+  const int64_t frame = TargetFrame();
   const std::span<const KeyPose> keys = tracks_[*selected_].keys();
   std::optional<size_t> nearest;
   for (size_t i = 0; i < keys.size(); ++i) {
-    if (std::llround(keys[i].time_s * fps_) != frame) continue;
+    if (FrameOf(keys[i].time_s) != frame) continue;
     if (!nearest ||
         std::abs(keys[i].time_s - time_s_) < std::abs(keys[*nearest].time_s - time_s_)) {
       nearest = i;
@@ -203,10 +239,17 @@ Result<void> StudioModel::SaveAgain() {
 
 void StudioModel::Remember(KeyPoseTrack before) {
   dirty_[*selected_] = true;
-  constexpr size_t kMaxUndo = 1000;
-  if (undo_.size() == kMaxUndo) undo_.erase(undo_.begin());
   undo_.push_back(Edit{*selected_, std::move(before), time_s_});
   redo_.clear();
+  // Each entry holds a whole element's keys: at most kMaxUndo entries, and
+  // at most kMaxUndoKeys keys in all (a long capture session's element
+  // would otherwise cost memory that grows with the square of its keys).
+  size_t keys = 0;
+  for (const Edit& e : undo_) keys += e.keys.size();
+  while (undo_.size() > 1 && (undo_.size() > kMaxUndo || keys > kMaxUndoKeys)) {
+    keys -= undo_.front().keys.size();
+    undo_.erase(undo_.begin());
+  }
 }
 
 Result<void> StudioModel::Restore(std::vector<Edit>* from, std::vector<Edit>* to,
@@ -244,36 +287,29 @@ Result<double> StudioModel::PutKey(const Pose* given) {
   }
   KeyPoseTrack& track = tracks_[*selected_];
   const KeyPoseTrack before = track;
-  const PoseElement& e = elements_[*selected_];
-  int64_t frame = std::llround(time_s_ * fps_);
+  const int64_t frame = TargetFrame();
   KeyPose key;
   if (const std::optional<size_t> at = KeyAtTime()) {
     // A key on the frame keeps its own time and frame number (a file's keys
-    // need not sit on our frames), and any other key on the frame goes.
+    // need not sit on our frames).
     key.time_s = track.keys()[*at].time_s;
     key.frame = track.keys()[*at].frame;
-    for (size_t i = track.size(); i-- > 0;) {
-      if (std::llround(track.keys()[i].time_s * fps_) == frame) track.Remove(i);
-    }
   } else {
-    // On the frame, within the range when a frame of it is there.
-    if (static_cast<double>(frame) / fps_ > e.range_end_s &&
-        static_cast<double>(frame - 1) / fps_ >= e.range_start_s) {
-      --frame;
-    } else if (static_cast<double>(frame) / fps_ < e.range_start_s &&
-               static_cast<double>(frame + 1) / fps_ <= e.range_end_s) {
-      ++frame;
-    }
     key.time_s = static_cast<double>(frame) / fps_;
     key.frame = frame;
   }
-  // The time moves onto the key first, so that the pose shown (and keyed)
-  // is the one at the key's own time.
+  // The time moves onto the key, and the pose shown there is taken, before
+  // any key goes: it is the pose the annotator saw.
   time_s_ = key.time_s;
   UpdatePose();
   key.pose = given != nullptr ? *given : pose();
+  // Every key on the frame goes; the new one takes their place.
+  for (size_t i = track.size(); i-- > 0;) {
+    if (FrameOf(track.keys()[i].time_s) == frame) track.Remove(i);
+  }
   if (auto inserted = track.Insert(skeleton_, key); !inserted) {
     track = before;
+    UpdatePose();
     return Fail(inserted.error());
   }
   Remember(before);

@@ -7,7 +7,8 @@
 // current time (the pose shown, which is the puppet's when the studio is
 // live), or one taken away. Every edit is saved at once, atomically, to the
 // annotation (or to the file SetSavePath names), as `posebridge capture`
-// saves after every key: closing the window or a crash loses nothing.
+// saves after every key. An edit a save could not write stays here, marked
+// unsaved(), until a save succeeds.
 //
 // Thread safety: a plain value, one thread at a time.
 #pragma once
@@ -31,6 +32,12 @@ namespace pb::gui {
 // The frame rates the studio takes (--fps, and a file's keys).
 inline constexpr double kMinFps = 1.0;
 inline constexpr double kMaxFps = 1000.0;
+// The times the studio opens (|t| at most; 31 years of video).
+inline constexpr double kMaxTimeS = 1e9;
+// What Undo keeps: the last kMaxUndo edits, with at most kMaxUndoKeys key
+// poses in all.
+inline constexpr size_t kMaxUndo = 1000;
+inline constexpr size_t kMaxUndoKeys = 100000;
 
 // An annotation element that holds key poses.
 struct PoseElement {
@@ -52,7 +59,8 @@ class StudioModel {
   // Reads the annotation and every element's key poses ("pose" attribute)
   // and selects the first element that has some. Fails, keeping what was
   // open, when the file does not read or one element's poses do not
-  // (with the file, line and element path of the error). Edits are saved
+  // (with the file, line and element path of the error), and with
+  // kUnsupported for a time beyond kMaxTimeS. Edits are saved
   // to `anvil_path` from then on, and new keys are numbered at the frame
   // rate the file's keys show (FileFps), else 25 fps.
   Result<void> Open(const std::string& anvil_path);
@@ -88,7 +96,8 @@ class StudioModel {
   // element is selected again, at the edit's time) and saves; Redo does it
   // again. An edit clears what Redo would do. Fails with kNotFound when
   // there is nothing to take back (or redo), and with the save's error
-  // (the undo is kept, as an edit is). The last 1000 edits are kept.
+  // (the undo is kept, as an edit is). The last kMaxUndo edits are kept
+  // (fewer when they hold over kMaxUndoKeys keys).
   Result<void> Undo();
   Result<void> Redo();
   bool can_undo() const { return !undo_.empty(); }
@@ -161,6 +170,10 @@ class StudioModel {
  private:
   void UpdatePose();
   void UpdateElement(size_t i);
+  int64_t FrameOf(double t_s) const;
+  // The frame SetKey keys and KeyAtTime looks at: the one nearest to
+  // time_s(), moved inside the selected element's range when it has one.
+  int64_t TargetFrame() const;
   // An edit of the selected element: its keys before it go on the undo
   // list, and what Redo would do is gone.
   void Remember(KeyPoseTrack before);

@@ -2,9 +2,11 @@
 // driven by a script, whose screenshot shows what `posebridge render` draws.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <thread>
 
 #include "core/io/file.h"
@@ -180,6 +182,12 @@ TEST(StudioModel, SetsAndDeletesKeysOnFramesAndSavesEveryEdit) {
   ASSERT_EQ(Keys(reread).size(), 4u);
   ExpectSamePose(Keys(reread).keys()[1].pose, at_frame, "the key read back");
 
+  // On a key, with live off, the pose shown is the key's own, and setting
+  // the key keeps it (the pose is taken before the key is replaced).
+  model.SetTime(2.2);
+  ASSERT_TRUE(model.SetKey().has_value());
+  ExpectSamePose(Keys(model).keys().back().pose, before.keys().back().pose, "a key set on itself");
+
   // Live, the pose shown (and keyed) is the puppet's; a key on the same
   // frame is replaced.
   Pose raised = Pose::Rest(skeleton);
@@ -246,6 +254,10 @@ TEST(StudioModel, TakesTheFrameRateTheKeysShowOrNone) {
   EXPECT_EQ(FileFps({TrackAt({{1.0, 25}, {2.0, 75}})}), std::nullopt);  // no one rate
   EXPECT_EQ(FileFps({TrackAt({{1.0, 5000}})}), std::nullopt);  // over 1000 fps
   EXPECT_EQ(FileFps({}), std::nullopt);
+  // Far out, compared without overflow: 1e300 s is no frame of 25 fps.
+  EXPECT_EQ(FileFps({TrackAt({{1.0, 25}, {1e300, 0}})}), std::nullopt);
+  EXPECT_EQ(FileFps({TrackAt({{1.0, 25}, {2.0, std::numeric_limits<int64_t>::min()}})}),
+            std::nullopt);
 
   // A file numbered at 30 fps keys new poses at 30 fps.
   const std::string dir = testing::TempDir("studio-fps");
@@ -261,6 +273,19 @@ TEST(StudioModel, TakesTheFrameRateTheKeysShowOrNone) {
     text.replace(at, from.size(), to);
   }
   ASSERT_TRUE(WriteFileAtomic(dir + "/thirty.anvil", text).has_value());
+  // A time past the studio's 1e9 s is refused, naming the file and element.
+  std::string far = text;
+  const size_t at = far.find("time=\"3.2\"");
+  ASSERT_NE(at, std::string::npos);
+  far.replace(at, std::string("time=\"3.2\"").size(), "time=\"3.2e12\"");
+  ASSERT_TRUE(WriteFileAtomic(dir + "/far.anvil", far).has_value());
+  StudioModel refused(DefaultHumanoid());
+  auto opened = refused.Open(dir + "/far.anvil");
+  ASSERT_FALSE(opened.has_value());
+  EXPECT_EQ(opened.error().code, ErrorCode::kUnsupported) << opened.error().ToString();
+  EXPECT_NE(opened.error().ToString().find("far.anvil"), std::string::npos);
+  EXPECT_NE(opened.error().ToString().find("element 1: a time beyond 1e9 s"), std::string::npos)
+      << opened.error().ToString();
   StudioModel model(DefaultHumanoid());
   ASSERT_TRUE(model.Open(dir + "/thirty.anvil").has_value());
   EXPECT_EQ(model.fps(), 30.0);
@@ -290,23 +315,24 @@ TEST(StudioModel, KeysOffTheFramesKeepTheirTimesAndNewKeysStayInTheRange) {
     ASSERT_TRUE(keys.has_value());
     ASSERT_TRUE(keys->Insert(skeleton, KeyPose{1.012, 25, keys->keys()[1].pose}).has_value());
     ASSERT_TRUE(keys->Insert(skeleton, KeyPose{1.59, 40, keys->keys()[0].pose}).has_value());
+    ASSERT_TRUE(keys->Insert(skeleton, KeyPose{2.31, 58, keys->keys()[0].pose}).has_value());
     ASSERT_TRUE(doc->WriteKeyPoses(skeleton, "gesture", 0, *keys).has_value());
     ASSERT_TRUE(doc->Save(path).has_value());
   }
   StudioModel model(DefaultHumanoid());
   ASSERT_TRUE(model.Open(path).has_value());
   ASSERT_EQ(model.fps(), 25.0);
-  ASSERT_EQ(Keys(model).size(), 5u);  // 1, 1.012, 1.59, 1.6, 2.2
+  ASSERT_EQ(Keys(model).size(), 6u);  // 1, 1.012, 1.59, 1.6, 2.2, 2.31
   model.SetTime(1.011);
   ASSERT_EQ(model.KeyAtTime(), std::optional<size_t>(1));  // 1.012, the nearer
   ASSERT_TRUE(model.SetKey().has_value());
-  ASSERT_EQ(Keys(model).size(), 4u);  // 1.0 went with it
+  ASSERT_EQ(Keys(model).size(), 5u);  // 1.0 went with it
   EXPECT_EQ(Keys(model).keys()[0].time_s, 1.012);
   EXPECT_EQ(Keys(model).keys()[0].frame, 25);
   EXPECT_EQ(model.time_s(), 1.012);
   model.SetTime(1.599);
   ASSERT_TRUE(model.DeleteKey().has_value());  // 1.6, the nearer of 1.59 and 1.6
-  ASSERT_EQ(Keys(model).size(), 3u);
+  ASSERT_EQ(Keys(model).size(), 4u);
   EXPECT_EQ(Keys(model).keys()[1].time_s, 1.59);
   auto none = model.DeleteKey();
   ASSERT_TRUE(none.has_value());  // then 1.59, the one left on the frame
@@ -317,13 +343,22 @@ TEST(StudioModel, KeysOffTheFramesKeepTheirTimesAndNewKeysStayInTheRange) {
       << none.error().message;
 
   // At 7 fps the range's end (2.4 s) is frame 16.8: the key goes to frame
-  // 16, inside, not 17 (2.43 s), past the element's end.
+  // 16, inside, not 17 (2.43 s), past the element's end. Frame 16 holds
+  // the key at 2.31 s (16.17 frames), which is replaced, keeping its time.
   model.SetFps(7.0);
   model.SetTime(2.4);
+  ASSERT_EQ(model.KeyAtTime(), std::optional<size_t>(2));
   auto t = model.SetKey();
   ASSERT_TRUE(t.has_value());
-  EXPECT_EQ(*t, 16.0 / 7.0);
+  EXPECT_EQ(*t, 2.31);
+  EXPECT_EQ(Keys(model).size(), 3u);
   EXPECT_EQ(model.elements()[0].range_end_s, 2.4);
+  // Between keys, a new key at 2 s (frame 14) lands on the frame's time.
+  model.SetTime(2.0);
+  t = model.SetKey();
+  ASSERT_TRUE(t.has_value());
+  EXPECT_EQ(*t, 14.0 / 7.0);
+  EXPECT_EQ(Keys(model).size(), 4u);
 }
 
 // Undo and redo step through the edits of any element, each saved.
@@ -597,6 +632,7 @@ TEST(StudioProgram, RejectsBadEditingAndPuppetOptions) {
   const std::string dir = testing::TempDir("studio-options");
   const std::string in = EditableCopy(dir);
   ASSERT_TRUE(WriteFileAtomic(dir + "/other.anvil", "<annotation/>\n").has_value());
+  std::filesystem::create_symlink(in, dir + "/link.anvil");
   struct Case {
     std::string args;
     int code;
@@ -609,6 +645,10 @@ TEST(StudioProgram, RejectsBadEditingAndPuppetOptions) {
       {in + " -o " + dir + "/no/such/dir/out.anvil", 1, "there is no directory"},
       {in + " -o " + dir, 1, "is a directory"},
       {in + " -o " + dir + "/other.anvil", 1, "exists and holds another annotation"},
+      {in + " -o " + in, 1, "is the annotation itself"},
+      {in + " -o " + dir + "/./gestures.anvil", 1, "is the annotation itself"},
+      {in + " -o " + dir + "/link.anvil", 1, "is a symbolic link"},
+      {dir + "/missing.anvil -o " + dir + "/other.anvil", 1, "missing.anvil"},
       {in + " --fps 25x", 2, "not '25x'"},
       {in + " --device", 2, "--device needs a URI"},
       {in + " --device replay:" + dir + "/none.hid", 1, "none.hid"},
@@ -677,6 +717,29 @@ TEST(StudioUnderXvfb, AScriptedScreenshotShowsWhatRenderDraws) {
   }
   EXPECT_GT(changed, 20000);  // a 360-pixel-wide panel
   EXPECT_EQ(outside, 0);
+}
+
+// A save that cannot be written (no file can be made in /proc, even as
+// root): the script stops at that line, the studio tries once more at the
+// end, says the edits are not saved, exits 1, and the annotation stays.
+TEST(StudioUnderXvfb, AnEditThatCannotBeSavedFailsTheRunAndSaysSo) {
+  const std::string xvfb_run = testing::FindOnPath("xvfb-run");
+  if (xvfb_run.empty()) GTEST_SKIP() << "xvfb-run is not installed (apt install xvfb xauth)";
+  const std::string dir = testing::TempDir("studio-xvfb-unsaved");
+  const std::string in = EditableCopy(dir);
+  const std::string out = "/proc/posebridge-studio-test-" + std::to_string(::getpid()) + ".anvil";
+  const std::string script = dir + "/script.txt";
+  ASSERT_TRUE(WriteFileAtomic(script, "select gesture 0\ntime 1.3\nkey\nquit\n").has_value());
+  const std::string command = ChildEnv() + xvfb_run + " -a -s '-screen 0 1024x768x24' " +
+                              StudioPath() + " " + in + " -o " + out +
+                              " --size 640x480 --script " + script + " 2>" + dir + "/err.txt";
+  const int status = std::system(command.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  const std::string err = ReadFile(dir + "/err.txt").value_or("");
+  EXPECT_NE(err.find("script.txt:3: "), std::string::npos) << err;
+  EXPECT_NE(err.find("quit with edits NOT saved to " + out), std::string::npos) << err;
+  EXPECT_EQ(ReadFile(in).value_or(""), ReadFile(kAnvil).value_or("x"));
 }
 
 // The annotator's loop in the real program: a puppet session (the virtual
