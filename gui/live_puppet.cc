@@ -13,12 +13,17 @@ namespace pb::gui {
 
 Result<LivePuppet> LivePuppet::Open(const std::string& uri, const Skeleton& skeleton,
                                     const ReplayOptions& replay) {
+  OpenOptions options;
+  options.replay = replay;
+  return Open(uri, skeleton, std::move(options));
+}
+
+Result<LivePuppet> LivePuppet::Open(const std::string& uri, const Skeleton& skeleton,
+                                    OpenOptions options) {
   LivePuppet puppet;
   puppet.uri_ = uri;
   puppet.skeleton_ = &skeleton;
   puppet.clock_ = std::make_unique<SteadyClock>();
-  OpenOptions options;
-  options.replay = replay;
   options.reconnect_options.notify = [notes = puppet.notes_](const std::string& note) {
     // The device speaks to a terminal ("... (Ctrl-C stops)"); the studio
     // is closed with its window.

@@ -41,6 +41,11 @@ class LivePuppet {
   // Recordings and the virtual puppet play at `replay`'s pace.
   static Result<LivePuppet> Open(const std::string& uri, const Skeleton& skeleton,
                                  const ReplayOptions& replay = {});
+  // The same with every option of OpenDevice (a mapping file for a DIY
+  // board, the calibration, the filter); `options.reconnect_options.notify`
+  // is the puppet's own (TakeNotes).
+  static Result<LivePuppet> Open(const std::string& uri, const Skeleton& skeleton,
+                                 OpenOptions options);
 
   LivePuppet(LivePuppet&&) noexcept;
   LivePuppet& operator=(LivePuppet&&) noexcept;

@@ -35,6 +35,7 @@
 #include "gui/glfw_window.h"
 #include "gui/image.h"
 #include "gui/live_puppet.h"
+#include "protocols/mapping/mapping_file.h"
 #include "gui/skeleton_renderer.h"
 #include "gui/studio_model.h"
 
@@ -42,8 +43,10 @@ namespace pb::gui {
 namespace {
 
 constexpr const char* kUsage =
-    R"(usage: posebridge-studio [A.anvil] [-o OUT.anvil] [--device URI [--fast]] [--fps F]
-                         [--skeleton S] [--size WxH] [--script FILE]
+    R"(usage: posebridge-studio [A.anvil] [-o OUT.anvil] [--fps F] [--skeleton S]
+                         [--device URI [--fast] [--mapping FILE]
+                          [--calibration FILE | --no-calibration]]
+                         [--size WxH] [--script FILE]
 
 The pose studio: the key poses of an ANVIL annotation, played back on the
 skeleton (default: the default humanoid). Pick an element, scrub its time,
@@ -62,6 +65,10 @@ are numbered at the frame rate the file's keys show (else 25), or --fps F.
            takes them. The figure follows the puppet while 'live' is on,
            'Set key' keys the puppet's pose, and the puppet's capture
            button does the same. --fast plays a recording without pacing.
+--mapping  a DIY encoder board's mapping file (docs/devices/mapping-file.md)
+--calibration FILE, --no-calibration
+           as for 'posebridge capture' (default: the store's file for a
+           live puppet, none for recordings)
 --size     the window, default 1280x800
 --script   actions to run, one a line, one per frame (select TRACK INDEX,
            time S, interpolation I, play, pause, advance S, view V,
@@ -75,6 +82,9 @@ struct Options {
   std::string anvil;
   std::string output;
   std::string device;
+  std::string mapping;
+  std::string calibration;
+  bool no_calibration = false;
   bool fast = false;
   std::optional<double> fps;
   std::string skeleton = "default";
@@ -274,9 +284,29 @@ int Run(const Options& options) {
   if (options.fps) model.SetFps(*options.fps);
   std::optional<LivePuppet> puppet;
   if (!options.device.empty()) {
-    ReplayOptions replay;
-    replay.fast = options.fast;
-    auto opened = LivePuppet::Open(options.device, model.skeleton(), replay);
+    OpenOptions open;
+    open.replay.fast = options.fast;
+    // A DIY board's mapping file, its joints checked against the skeleton
+    // (as `posebridge capture --mapping` checks them).
+    std::optional<DeviceMapping> mapping;
+    if (!options.mapping.empty()) {
+      auto loaded = LoadMappingFile(options.mapping);
+      if (loaded) {
+        if (auto ok = CheckMappingJoints(*loaded, model.skeleton()); !ok) loaded = Fail(ok.error());
+      }
+      if (!loaded) {
+        std::cerr << "posebridge-studio: " << loaded.error().ToString() << '\n';
+        return 1;
+      }
+      mapping = std::move(*loaded);
+      open.mapping = &*mapping;
+    }
+    if (!options.calibration.empty()) {
+      open.calibration.mode = CalibrationChoice::Mode::kFile;
+      open.calibration.file = options.calibration;
+    }
+    if (options.no_calibration) open.calibration.mode = CalibrationChoice::Mode::kOff;
+    auto opened = LivePuppet::Open(options.device, model.skeleton(), std::move(open));
     if (!opened) {
       std::cerr << "posebridge-studio: " << options.device << ": " << opened.error().ToString()
                 << '\n';
@@ -533,6 +563,12 @@ int main(int argc, char** argv) {
       if (!value(&options.device)) return pb::gui::UsageError("--device needs a URI");
     } else if (a == "--fast") {
       options.fast = true;
+    } else if (a == "--mapping") {
+      if (!value(&options.mapping)) return pb::gui::UsageError("--mapping needs a file");
+    } else if (a == "--calibration") {
+      if (!value(&options.calibration)) return pb::gui::UsageError("--calibration needs a file");
+    } else if (a == "--no-calibration") {
+      options.no_calibration = true;
     } else if (a == "--fps") {
       std::string f;
       if (!value(&f)) return pb::gui::UsageError("--fps needs a frame rate");
@@ -563,8 +599,16 @@ int main(int argc, char** argv) {
   if (!options.output.empty() && options.anvil.empty()) {
     return pb::gui::UsageError("-o goes with an annotation to edit");
   }
-  if (options.fast && options.device.empty()) {
-    return pb::gui::UsageError("--fast goes with --device");
+  for (const auto& [set, name] : {std::pair{options.fast, "--fast"},
+                                  std::pair{!options.mapping.empty(), "--mapping"},
+                                  std::pair{!options.calibration.empty(), "--calibration"},
+                                  std::pair{options.no_calibration, "--no-calibration"}}) {
+    if (set && options.device.empty()) {
+      return pb::gui::UsageError(std::string(name) + " goes with --device");
+    }
+  }
+  if (options.no_calibration && !options.calibration.empty()) {
+    return pb::gui::UsageError("--no-calibration excludes --calibration");
   }
   return pb::gui::Run(options);
 }

@@ -14,6 +14,7 @@
 #include "gui/image.h"
 #include "gui/live_puppet.h"
 #include "protocols/hid/hid_recording.h"
+#include "protocols/mapping/mapping_file.h"
 #include "simulators/fault_injection.h"
 #include "simulators/virtual_puppet.h"
 #include "gui/studio_model.h"
@@ -442,13 +443,15 @@ TEST(StudioModel, AnEditThatCannotBeSavedIsKeptAndSavedWithTheNext) {
   EXPECT_TRUE(reread.KeyAtTime().has_value());
 }
 
-// The key poses `posebridge capture` wrote into a new annotation.
+// The key poses `posebridge capture` wrote into a new annotation, from the
+// virtual puppet unless `extra` names a --replay.
 KeyPoseTrack CapturedByCli(const std::string& dir, const std::string& name,
                            const std::string& extra) {
   const std::string out = dir + "/" + name + ".anvil";
-  const std::string command = std::string(PB_BINARY_DIR) +
-                              "/cli/posebridge capture --device sim:virtual-puppet " + extra +
-                              " -o " + out + " > " + dir + "/" + name + ".txt 2>&1";
+  const std::string source =
+      extra.find("--replay") == std::string::npos ? "--device sim:virtual-puppet " : "";
+  const std::string command = std::string(PB_BINARY_DIR) + "/cli/posebridge capture " + source +
+                              extra + " -o " + out + " > " + dir + "/" + name + ".txt 2>&1";
   EXPECT_EQ(std::system(command.c_str()), 0) << command;
   auto doc = AnvilAnnotation::Load(out);
   EXPECT_TRUE(doc.has_value());
@@ -539,6 +542,32 @@ TEST(LivePuppet, TakesThePosesOfTheCapturePressesAsCaptureDoes) {
   ASSERT_EQ(notes.size(), 2u);
   EXPECT_NE(notes[0].find("disconnected at t=2.000 s"), std::string::npos) << notes[0];
   EXPECT_NE(notes[1].find("back after"), std::string::npos) << notes[1];
+
+  // A DIY board through its mapping file (filtered, as mapped boards are
+  // by default): its capture press and its last frame, as capture sees them.
+  const std::string board = testing::SourcePath("examples/as5600-six-axis.hid");
+  const std::string map = testing::SourcePath("examples/as5600-six-axis.map");
+  const std::string replay = "--replay " + board + " --mapping " + map;
+  const KeyPoseTrack board_pressed = CapturedByCli(dir, "board-pressed", replay);
+  const KeyPoseTrack board_last = CapturedByCli(dir, "board-last", replay + " --at 3");
+  ASSERT_EQ(board_pressed.size(), 1u);
+  ASSERT_EQ(board_last.size(), 1u);
+  auto mapping = LoadMappingFile(map);
+  ASSERT_TRUE(mapping.has_value());
+  OpenOptions mapped;
+  mapped.replay = fast;
+  mapped.mapping = &*mapping;
+  auto diy = LivePuppet::Open("replay:" + board, skeleton, mapped);
+  ASSERT_TRUE(diy.has_value()) << diy.error().ToString();
+  std::vector<PuppetPress> board_presses;
+  for (int polls = 0; polls < 1000 && !diy->ended(); ++polls) {
+    ASSERT_TRUE(diy->Poll().has_value());
+    for (PuppetPress& p : diy->TakePresses()) board_presses.push_back(std::move(p));
+  }
+  ASSERT_EQ(board_presses.size(), 1u);
+  ExpectSamePose(board_presses[0].pose, board_pressed.keys()[0].pose, "the board's press");
+  ASSERT_TRUE(diy->pose().has_value());
+  ExpectSamePose(*diy->pose(), board_last.keys()[0].pose, "the board's last frame");
 
   auto missing = LivePuppet::Open("replay:" + dir + "/none.hid", skeleton, fast);
   ASSERT_FALSE(missing.has_value());
@@ -632,6 +661,7 @@ TEST(StudioProgram, RejectsBadEditingAndPuppetOptions) {
   const std::string dir = testing::TempDir("studio-options");
   const std::string in = EditableCopy(dir);
   ASSERT_TRUE(WriteFileAtomic(dir + "/other.anvil", "<annotation/>\n").has_value());
+  ASSERT_TRUE(WriteFileAtomic(dir + "/bad.map", "bogus\n").has_value());
   std::filesystem::create_symlink(in, dir + "/link.anvil");
   struct Case {
     std::string args;
@@ -653,6 +683,19 @@ TEST(StudioProgram, RejectsBadEditingAndPuppetOptions) {
       {in + " --device", 2, "--device needs a URI"},
       {in + " --device replay:" + dir + "/none.hid", 1, "none.hid"},
       {in + " --device bogus:thing", 1, "bogus:thing"},
+      {in + " --mapping x.map", 2, "--mapping goes with --device"},
+      {in + " --no-calibration", 2, "--no-calibration goes with --device"},
+      {in + " --device sim:virtual-puppet --calibration a.cal --no-calibration", 2,
+       "--no-calibration excludes --calibration"},
+      {in + " --device sim:virtual-puppet --mapping " + dir + "/bad.map", 1,
+       "bad.map:1:1: expected 'key = value'"},
+      {in + " --device sim:virtual-puppet --mapping " +
+           testing::SourcePath("examples/as5600-six-axis.map"),
+       1, "a mapping file is for other devices"},
+      {in + " --device replay:" + testing::SourcePath("examples/as5600-six-axis.hid") +
+           " --mapping " + testing::SourcePath("examples/as5600-six-axis.map") +
+           " --calibration " + dir + "/none.cal",
+       1, "none.cal"},
   };
   for (const Case& c : cases) {
     const std::string command = "env -u DISPLAY -u WAYLAND_DISPLAY " + ChildEnv() +
