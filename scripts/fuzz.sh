@@ -30,6 +30,12 @@ if [[ $(id -u) -eq 0 ]]; then scripts/install-deps.sh --fuzz; fi
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DPB_BUILD_TESTS=OFF -DPB_BUILD_FUZZERS=ON -DPB_WITH_HIDAPI=OFF >/dev/null
 targets=(hid_recording_fuzz report_descriptor_fuzz puppet_decoder_fuzz mapping_file_fuzz anvil_annotation_fuzz anvil_spec_fuzz collada_reader_fuzz eaf_reader_fuzz evemu_fuzz libinput_recording_fuzz tuio_fuzz calibration_file_fuzz pose_line_fuzz)
+# The studio's script parser is in gui/, built only with OSMesa and libpng.
+if cmake --build build-fuzz --target help | grep -q '^studio_script_fuzz:'; then
+  targets+=(studio_script_fuzz)
+else
+  echo "fuzz: gui/ is not built (no OSMesa or libpng): studio_script_fuzz skipped"
+fi
 cmake --build build-fuzz -j"$(nproc)" --target "${targets[@]}"
 
 shared=../shared/data
@@ -58,6 +64,7 @@ seed evemu_fuzz "$shared"/recordings/evemu/*.e* "$shared"/recordings/evemu/*.des
 seed libinput_recording_fuzz examples/*.yml
 seed tuio_fuzz
 seed pose_line_fuzz tests/fuzz/seeds/*.jsonl
+seed studio_script_fuzz tests/fuzz/seeds/*.script
 # Two TUIO frames (a cursor down, then lifted), as tests/fuzz/tuio_fuzz.cc
 # splits datagrams.
 command -v python3 >/dev/null && python3 - "$corpus/tuio_fuzz/two-frames" <<'PY'
