@@ -711,6 +711,26 @@ TEST(StudioProgram, RejectsBadEditingAndPuppetOptions) {
   EXPECT_FALSE(std::filesystem::exists(dir + "/out.anvil"));
 }
 
+// Runs the studio with `args` in a virtual X server and returns the
+// studio's own exit status, which a shell inside xvfb-run writes to a file:
+// xvfb-run's status is not the program's when its own clean-up fails (it
+// exits 5 when it cannot remove its temporary directory, which CI has
+// seen). Without that file, the status is xvfb-run's plus 1000. The studio's
+// stderr goes to dir/err.txt.
+int RunStudioUnderXvfb(const std::string& xvfb_run, const std::string& args,
+                       const std::string& dir) {
+  const std::string status_file = dir + "/studio-status.txt";
+  std::filesystem::remove(status_file);
+  const std::string command = ChildEnv() + xvfb_run + " -a -e " + dir +
+                              "/xvfb.txt -s '-screen 0 1024x768x24' sh -c \"" + StudioPath() +
+                              " " + args + " 2>" + dir + "/err.txt; echo \\$? > " + status_file +
+                              "\"";
+  const int run = std::system(command.c_str());
+  const std::string text = ReadFile(status_file).value_or("");
+  if (text.empty()) return 1000 + (WIFEXITED(run) ? WEXITSTATUS(run) : 999);
+  return std::atoi(text.c_str());
+}
+
 // The real program in a virtual X server: scripted, it saves its window;
 // without the panels, the front view is `posebridge render`'s image of the
 // same pose (the same renderer through a GLX context instead of OSMesa).
@@ -723,12 +743,10 @@ TEST(StudioUnderXvfb, AScriptedScreenshotShowsWhatRenderDraws) {
                                           "/panels.png\npanels off\nscreenshot " + dir +
                                           "/figure.png\nquit\n")
                   .has_value());
-  const std::string studio = StudioPath();
-  const std::string command = ChildEnv() + xvfb_run + " -a -s '-screen 0 1024x768x24' " + studio +
-                              " " + kAnvil + " --size 640x480 --script " + script + " 2>" + dir +
-                              "/err.txt";
-  const int status = std::system(command.c_str());
-  ASSERT_EQ(status, 0) << command << "\n" << ReadFile(dir + "/err.txt").value_or("");
+  const int status =
+      RunStudioUnderXvfb(xvfb_run, kAnvil + " --size 640x480 --script " + script, dir);
+  ASSERT_EQ(status, 0) << ReadFile(dir + "/err.txt").value_or("")
+                       << ReadFile(dir + "/xvfb.txt").value_or("");
   auto figure = LoadPng(dir + "/figure.png");
   ASSERT_TRUE(figure.has_value()) << figure.error().ToString();
   ASSERT_EQ(figure->width, 640);
@@ -773,12 +791,9 @@ TEST(StudioUnderXvfb, AnEditThatCannotBeSavedFailsTheRunAndSaysSo) {
   const std::string out = "/proc/posebridge-studio-test-" + std::to_string(::getpid()) + ".anvil";
   const std::string script = dir + "/script.txt";
   ASSERT_TRUE(WriteFileAtomic(script, "select gesture 0\ntime 1.3\nkey\nquit\n").has_value());
-  const std::string command = ChildEnv() + xvfb_run + " -a -s '-screen 0 1024x768x24' " +
-                              StudioPath() + " " + in + " -o " + out +
-                              " --size 640x480 --script " + script + " 2>" + dir + "/err.txt";
-  const int status = std::system(command.c_str());
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 1);
+  const int status = RunStudioUnderXvfb(
+      xvfb_run, in + " -o " + out + " --size 640x480 --script " + script, dir);
+  EXPECT_EQ(status, 1) << ReadFile(dir + "/xvfb.txt").value_or("");
   const std::string err = ReadFile(dir + "/err.txt").value_or("");
   EXPECT_NE(err.find("script.txt:3: "), std::string::npos) << err;
   EXPECT_NE(err.find("quit with edits NOT saved to " + out), std::string::npos) << err;
@@ -805,12 +820,12 @@ TEST(StudioUnderXvfb, APuppetKeysPosesIntoTheAnnotation) {
   ASSERT_TRUE(WriteFileAtomic(script,
                               "select gesture 1\ntime 3.0\nwait-puppet\ntime 3.5\nkey\nquit\n")
                   .has_value());
-  const std::string command = ChildEnv() + xvfb_run + " -a -s '-screen 0 1024x768x24' " +
-                              StudioPath() + " " + in + " -o " + out +
-                              " --device sim:virtual-puppet --fast --size 640x480 --script " +
-                              script + " 2>" + dir + "/err.txt";
-  const int status = std::system(command.c_str());
-  ASSERT_EQ(status, 0) << command << "\n" << ReadFile(dir + "/err.txt").value_or("");
+  const int status = RunStudioUnderXvfb(
+      xvfb_run,
+      in + " -o " + out + " --device sim:virtual-puppet --fast --size 640x480 --script " + script,
+      dir);
+  ASSERT_EQ(status, 0) << ReadFile(dir + "/err.txt").value_or("")
+                       << ReadFile(dir + "/xvfb.txt").value_or("");
   EXPECT_EQ(ReadFile(in).value_or(""), ReadFile(kAnvil).value_or("x"));
 
   const Skeleton skeleton = DefaultHumanoid();
